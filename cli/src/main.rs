@@ -1,0 +1,4 @@
+//! The `gridswitch` binary.
+fn main() {
+    println!("gridswitch");
+}

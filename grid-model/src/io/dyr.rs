@@ -1,0 +1,1 @@
+//! PSS/E DYR dynamic-data files.

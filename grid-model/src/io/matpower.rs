@@ -1,0 +1,1 @@
+//! MATPOWER version-2 case files (`.m`).

@@ -1,0 +1,9 @@
+//! Readers for the files power-systems users have: MATPOWER `.m`, PSS/E RAW and DYR.
+//! Every error names the file, the line and the field ([`ParseError`]).
+
+mod error;
+pub mod dyr;
+pub mod matpower;
+pub mod psse_raw;
+
+pub use error::ParseError;

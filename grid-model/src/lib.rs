@@ -1,0 +1,17 @@
+//! grid-model: the grid that gridswitch simulates.
+//!
+//! - [`case`]: typed steady-state data in per unit on the system base;
+//! - [`io`]: parsers for MATPOWER `.m`, PSS/E RAW and DYR files;
+//! - [`network`]: topology (islands) and the sparse Ybus;
+//! - [`powerflow`]: Newton–Raphson AC and DC power flow.
+#![deny(missing_docs)]
+
+pub mod case;
+pub mod error;
+pub mod io;
+pub mod network;
+pub mod powerflow;
+
+pub use case::{Area, Branch, BranchKind, Bus, BusType, Case, Generator, Load, Shunt};
+pub use error::GridError;
+pub use io::ParseError;

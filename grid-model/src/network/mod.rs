@@ -1,0 +1,1 @@
+//! Network topology (islands) and the sparse bus admittance matrix.
