@@ -7,6 +7,7 @@
 #![deny(missing_docs)]
 
 pub mod case;
+pub mod dynamics;
 pub mod error;
 pub mod io;
 pub mod network;

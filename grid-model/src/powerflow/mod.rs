@@ -1,1 +1,5 @@
 //! Newton–Raphson AC power flow and DC power flow.
+
+mod solution;
+
+pub use solution::PowerFlowSolution;

@@ -1,0 +1,174 @@
+//! The interface every dynamic device model implements (one model per file in
+//! [`crate::dynamics::models`]).
+//!
+//! A device sees a *local* view of the grid DAE:
+//! - **inputs**: the values it reads, gathered from the global `z = [x; y]` in the order of
+//!   [`Ports::inputs`] — by convention its own states first, then its own algebraic
+//!   variables, then external inputs (bus `Vr`, `Vi`, a machine's `ω`, …);
+//! - **outputs**: its contributions to equation rows, in the order of [`Ports::outputs`] —
+//!   its own state derivatives `f`, then its own algebraic residuals `g`, then terms it
+//!   *adds* into rows owned by others (bus current balance, a machine's `Efd`/`Pm` rows).
+//!
+//! Every contribution is additive: the grid DAE zeroes `[f; g]`, stamps the network, then
+//! adds each device's outputs. Coupling follows ANDES: a machine owns the algebraic
+//! variables `Efd` and `Pm` with default equations `0 = Efd0 − Efd` and `0 = Pm0 − Pm`;
+//! an exciter adds `(Efd_out − Efd0)` into the first row and a governor `(Pm_out − Pm0)` into
+//! the second, so the row becomes `0 = Efd_out − Efd`.
+//!
+//! The local Jacobian `∂outputs/∂inputs` defaults to forward differences; models may
+//! override [`Device::jacobian`] with analytic entries.
+
+use num_complex::Complex64;
+
+/// Largest number of local inputs or outputs a device may have.
+pub const MAX_LOCAL: usize = 32;
+
+/// Where a global unknown or equation lives: in the differential part `x` or the
+/// algebraic part `y` (and the matching `f` or `g` row).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Var {
+    /// Differential state `x[i]` (equation row `f[i]`).
+    X(usize),
+    /// Algebraic variable `y[i]` (equation row `g[i]`).
+    Y(usize),
+}
+
+/// The global variables a device reads and the rows it writes, resolved at build time.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Ports {
+    /// Global variables read, in local input order.
+    pub inputs: Vec<Var>,
+    /// Global equation rows written (added to), in local output order.
+    pub outputs: Vec<Var>,
+}
+
+/// A non-windup limit on one of the device's own states (local index), enforced by the
+/// integrator (see `dae_solver::StateLimit`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LocalLimit {
+    /// Local state index (0-based among the device's own states).
+    pub state: usize,
+    /// Lower bound.
+    pub lo: f64,
+    /// Upper bound.
+    pub hi: f64,
+}
+
+/// Global values available while a device initialises itself from the power flow.
+pub struct InitVars<'a> {
+    /// Differential states (the device writes its own).
+    pub x: &'a mut [f64],
+    /// Algebraic variables (bus voltages are set; machines write `Efd0`, `Pm0`).
+    pub y: &'a mut [f64],
+}
+
+impl InitVars<'_> {
+    /// Reads a global variable.
+    pub fn get(&self, v: Var) -> f64 {
+        match v {
+            Var::X(i) => self.x[i],
+            Var::Y(i) => self.y[i],
+        }
+    }
+    /// Writes a global variable.
+    pub fn set(&mut self, v: Var, value: f64) {
+        match v {
+            Var::X(i) => self.x[i] = value,
+            Var::Y(i) => self.y[i] = value,
+        }
+    }
+}
+
+/// Errors found while initialising a device.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{model} at bus {bus} id {id}: {message}")]
+pub struct InitError {
+    /// Model name (DYR spelling).
+    pub model: &'static str,
+    /// External bus number.
+    pub bus: u32,
+    /// Machine identifier.
+    pub id: String,
+    /// What is inconsistent.
+    pub message: String,
+}
+
+/// A dynamic device model.
+pub trait Device: std::fmt::Debug + Send + Sync + DeviceClone {
+    /// Model name as spelled in DYR files (`"GENROU"`).
+    fn model(&self) -> &'static str;
+
+    /// Names of the device's own states, in local order (`["delta", "omega", …]`).
+    fn state_names(&self) -> &'static [&'static str];
+
+    /// Names of the device's own algebraic variables, in local order.
+    fn algeb_names(&self) -> &'static [&'static str] {
+        &[]
+    }
+
+    /// The resolved ports.
+    fn ports(&self) -> &Ports;
+
+    /// Local residual: `inputs` holds the values of [`Ports::inputs`]; write the
+    /// contributions to [`Ports::outputs`] into `outputs` (every slot, no accumulation).
+    fn eval(&self, t: f64, inputs: &[f64], outputs: &mut [f64]);
+
+    /// Local Jacobian, row-major `outputs × inputs`. Defaults to forward differences.
+    fn jacobian(&self, t: f64, inputs: &[f64], jac: &mut [f64]) {
+        fd_jacobian(self, t, inputs, jac);
+    }
+
+    /// Non-windup limits on own states.
+    fn limits(&self) -> &[LocalLimit] {
+        &[]
+    }
+
+    /// Norton admittance this device adds to the Ybus diagonal at a bus (bus index,
+    /// admittance in pu on the system base), if any. Removed when the device is out of service.
+    fn norton_admittance(&self) -> Option<(usize, Complex64)> {
+        None
+    }
+
+    /// Initialises own states (and set-points such as `Vref`, `Pref`) so that every own
+    /// derivative is zero at the power-flow operating point.
+    fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError>;
+}
+
+/// Object-safe cloning for boxed devices.
+pub trait DeviceClone {
+    /// Clones into a box.
+    fn clone_box(&self) -> Box<dyn Device>;
+}
+
+impl<T: Device + Clone + 'static> DeviceClone for T {
+    fn clone_box(&self) -> Box<dyn Device> {
+        Box::new(self.clone())
+    }
+}
+
+impl Clone for Box<dyn Device> {
+    fn clone(&self) -> Self {
+        self.clone_box()
+    }
+}
+
+/// Forward-difference local Jacobian of [`Device::eval`].
+pub fn fd_jacobian<D: Device + ?Sized>(dev: &D, t: f64, inputs: &[f64], jac: &mut [f64]) {
+    let n_in = inputs.len();
+    let n_out = dev.ports().outputs.len();
+    debug_assert!(n_in <= MAX_LOCAL && n_out <= MAX_LOCAL);
+    let mut base = [0.0; MAX_LOCAL];
+    let mut pert = [0.0; MAX_LOCAL];
+    let mut work = [0.0; MAX_LOCAL];
+    dev.eval(t, inputs, &mut base[..n_out]);
+    work[..n_in].copy_from_slice(inputs);
+    for j in 0..n_in {
+        let h = 1e-7 * (1.0 + inputs[j].abs());
+        work[j] = inputs[j] + h;
+        dev.eval(t, &work[..n_in], &mut pert[..n_out]);
+        work[j] = inputs[j];
+        for i in 0..n_out {
+            jac[i * n_in + j] = (pert[i] - base[i]) / h;
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! Dynamic device models, one per file.
