@@ -79,6 +79,61 @@ impl InitVars<'_> {
     }
 }
 
+/// Where the builder placed a device's own variables: its states are `x[x0..x0+n]`, its
+/// algebraic variables `y[y0..y0+m]`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Placement {
+    /// First own state.
+    pub x0: usize,
+    /// First own algebraic variable.
+    pub y0: usize,
+}
+
+/// Real part of the voltage of bus index `bus`. Bus voltages come first in `y`, two per bus;
+/// the matching rows `g[2·bus]`, `g[2·bus+1]` are the bus's real and imaginary current balance
+/// `Σ_j Y_ij·V_j − I_inj = 0` (system base): a device injecting current `I` adds `−I` there.
+pub fn bus_vr(bus: usize) -> Var {
+    Var::Y(2 * bus)
+}
+
+/// Imaginary part of the voltage of bus index `bus` (see [`bus_vr`]).
+pub fn bus_vi(bus: usize) -> Var {
+    Var::Y(2 * bus + 1)
+}
+
+/// The global variables of a machine that exciters and governors connect to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MachineLinks {
+    /// Index of the generator in `Case::generators`.
+    pub generator: usize,
+    /// Terminal bus index.
+    pub bus: usize,
+    /// External terminal bus number (for messages).
+    pub bus_number: u32,
+    /// Rotor angle δ (rad, synchronous frame).
+    pub delta: Var,
+    /// Rotor speed ω (pu, 1 = synchronous).
+    pub omega: Var,
+    /// Field voltage Efd (pu), an algebraic variable owned by the machine; its row defaults to
+    /// `0 = Efd0 − Efd` and an exciter adds `Efd_out − Efd0`.
+    pub efd: Var,
+    /// Mechanical power Pm (pu on MBASE), an algebraic variable owned by the machine; its row
+    /// defaults to `0 = Pm0 − Pm` and a governor adds `Pm_out − Pm0`.
+    pub pm: Var,
+    /// Machine base, MVA.
+    pub mbase: f64,
+}
+
+/// A parameter that fails validation, reported against the DYR field name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct ParamError {
+    /// DYR field name (e.g. `"H"`, `"TF"`).
+    pub field: &'static str,
+    /// What was expected.
+    pub message: String,
+}
+
 /// Errors found while initialising a device.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{model} at bus {bus} id {id}: {message}")]
@@ -126,6 +181,11 @@ pub trait Device: std::fmt::Debug + Send + Sync + DeviceClone {
     /// Norton admittance this device adds to the Ybus diagonal at a bus (bus index,
     /// admittance in pu on the system base), if any. Removed when the device is out of service.
     fn norton_admittance(&self) -> Option<(usize, Complex64)> {
+        None
+    }
+
+    /// For machines: the global variables their controllers connect to.
+    fn machine_links(&self) -> Option<MachineLinks> {
         None
     }
 

@@ -3,4 +3,7 @@
 pub mod device;
 pub mod models;
 
-pub use device::{Device, InitError, InitVars, LocalLimit, Ports, Var};
+pub use device::{
+    bus_vi, bus_vr, Device, InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement,
+    Ports, Var,
+};

@@ -1,8 +1,8 @@
 //! Readers for the files power-systems users have: MATPOWER `.m`, PSS/E RAW and DYR.
 //! Every error names the file, the line and the field ([`ParseError`]).
 
-mod error;
 pub mod dyr;
+mod error;
 pub mod matpower;
 pub mod psse_raw;
 
