@@ -2,6 +2,11 @@
 //! sparse Jacobians. It knows nothing about power systems.
 #![deny(missing_docs)]
 
+pub mod error;
+pub mod linsolve;
 pub mod problem;
+pub mod state;
 
+pub use error::DaeError;
 pub use problem::{DaeProblem, StateLimit};
+pub use state::{Clamp, DaeState};

@@ -1,0 +1,313 @@
+//! A thin wrapper around faer's sparse LU: symbolic factorisation once per sparsity
+//! pattern, numeric refactorisation into a reused [`NumericLu`], allocation-free solves.
+
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::lu::{self as splu, LuSymbolicParams, NumericLu, SymbolicLu};
+use faer::sparse::linalg::{LuError, SupernodalThreshold};
+use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::{Conj, MatMut, Par};
+
+use crate::error::DaeError;
+
+/// Which numeric factorisation faer uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LuKind {
+    /// Left-looking simplicial LU. The default: fastest for grid Jacobians of a few
+    /// thousand unknowns (see `docs/BENCHMARKS-dae-solver.md`).
+    #[default]
+    Simplicial,
+    /// Supernodal LU (dense kernels on column blocks).
+    Supernodal,
+    /// faer's own flop-ratio heuristic.
+    Auto,
+}
+
+/// A square sparse pattern in compressed-column form, plus the map from the caller's
+/// `(row, col)` list to value slots (duplicates share a slot, so their values add up).
+#[derive(Debug, Clone)]
+pub struct CscPattern {
+    n: usize,
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl CscPattern {
+    /// Builds the pattern of an `n × n` matrix from `(row, col)` pairs and returns it with
+    /// the slot of every pair (`slots[k]` is where pair `k`'s value goes).
+    pub fn from_pairs(n: usize, pairs: &[(usize, usize)]) -> Result<(Self, Vec<usize>), DaeError> {
+        if let Some(&(row, col)) = pairs.iter().find(|(r, c)| *r >= n || *c >= n) {
+            return Err(DaeError::IndexOutOfRange { row, col, n });
+        }
+        let mut order: Vec<usize> = (0..pairs.len()).collect();
+        order.sort_unstable_by_key(|&k| (pairs[k].1, pairs[k].0));
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(pairs.len());
+        let mut slots = vec![0usize; pairs.len()];
+        let mut last: Option<(usize, usize)> = None;
+        for &k in &order {
+            let (r, c) = pairs[k];
+            if last != Some((r, c)) {
+                row_idx.push(r);
+                col_ptr[c + 1] += 1;
+                last = Some((r, c));
+            }
+            slots[k] = row_idx.len() - 1;
+        }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        Ok((
+            Self {
+                n,
+                col_ptr,
+                row_idx,
+            },
+            slots,
+        ))
+    }
+
+    /// Matrix dimension.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Number of stored entries.
+    pub fn nnz(&self) -> usize {
+        self.row_idx.len()
+    }
+}
+
+/// Sparse LU of a matrix with a fixed pattern. Values are written into
+/// [`SparseLu::values_mut`] (compressed-column order, see [`CscPattern::from_pairs`]),
+/// then [`SparseLu::factor`] and [`SparseLu::solve_in_place`] run without allocating
+/// (after the first factorisation has sized faer's internal storage).
+pub struct SparseLu {
+    pattern: SymbolicSparseColMat<usize>,
+    values: Vec<f64>,
+    symbolic: SymbolicLu<usize>,
+    numeric: NumericLu<usize, f64>,
+    factor_mem: MemBuffer,
+    solve_mem: MemBuffer,
+    factored: bool,
+}
+
+impl SparseLu {
+    /// Symbolic factorisation of `pattern` (COLAMD ordering, elimination tree) and scratch
+    /// allocation. All values start at zero.
+    pub fn new(pattern: &CscPattern, kind: LuKind) -> Result<Self, DaeError> {
+        let sym_pattern = SymbolicSparseColMat::new_checked(
+            pattern.n,
+            pattern.n,
+            pattern.col_ptr.clone(),
+            None,
+            pattern.row_idx.clone(),
+        );
+        let threshold = match kind {
+            LuKind::Simplicial => SupernodalThreshold::FORCE_SIMPLICIAL,
+            LuKind::Supernodal => SupernodalThreshold::FORCE_SUPERNODAL,
+            LuKind::Auto => SupernodalThreshold::AUTO,
+        };
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let symbolic = splu::factorize_symbolic_lu(sym_pattern.as_ref(), params)
+            .map_err(|e| DaeError::Backend(format!("{e:?}")))?;
+        let factor_mem = MemBuffer::try_new(
+            symbolic.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()),
+        )
+        .map_err(|_| DaeError::Backend("out of memory for LU scratch".into()))?;
+        let solve_mem = MemBuffer::try_new(symbolic.solve_in_place_scratch::<f64>(1, Par::Seq))
+            .map_err(|_| DaeError::Backend("out of memory for solve scratch".into()))?;
+        Ok(Self {
+            values: vec![0.0; pattern.nnz()],
+            pattern: sym_pattern,
+            symbolic,
+            numeric: NumericLu::new(),
+            factor_mem,
+            solve_mem,
+            factored: false,
+        })
+    }
+
+    /// Matrix dimension.
+    pub fn n(&self) -> usize {
+        self.pattern.nrows()
+    }
+
+    /// The matrix values in compressed-column order. Changing them invalidates the
+    /// factorisation until the next [`SparseLu::factor`].
+    pub fn values_mut(&mut self) -> &mut [f64] {
+        self.factored = false;
+        &mut self.values
+    }
+
+    /// Whether a valid factorisation of the current values is held.
+    pub fn is_factored(&self) -> bool {
+        self.factored
+    }
+
+    /// Numeric LU of the current values (partial pivoting, reusing all storage).
+    /// A column without any usable pivot gives [`DaeError::SingularJacobian`] naming that
+    /// column (in the original, unpermuted numbering).
+    pub fn factor(&mut self) -> Result<(), DaeError> {
+        self.factored = false;
+        let a = SparseColMatRef::new(self.pattern.as_ref(), &self.values);
+        let result = self.symbolic.factorize_numeric_lu(
+            &mut self.numeric,
+            a,
+            Par::Seq,
+            MemStack::new(&mut self.factor_mem),
+            Default::default(),
+        );
+        match result {
+            Ok(_) => {
+                self.factored = true;
+                Ok(())
+            }
+            Err(e) => Err(lu_error(e, Some(&self.symbolic))),
+        }
+    }
+
+    /// Solves `A u = rhs` in place with the last factorisation. A non-finite solution (a
+    /// numerically zero pivot) gives [`DaeError::SingularJacobian`] naming the first
+    /// non-finite unknown. Calling it before a successful [`SparseLu::factor`] gives
+    /// `SingularJacobian { index: 0 }`.
+    pub fn solve_in_place(&mut self, rhs: &mut [f64]) -> Result<(), DaeError> {
+        if !self.factored {
+            return Err(DaeError::SingularJacobian { index: 0 });
+        }
+        if rhs.len() != self.n() {
+            return Err(DaeError::DimensionMismatch {
+                what: "right-hand side",
+                expected: self.n(),
+                found: rhs.len(),
+            });
+        }
+        let n = rhs.len();
+        let lu = splu::LuRef::new_unchecked(&self.symbolic, &self.numeric);
+        let rhs_mat = MatMut::from_column_major_slice_mut(rhs, n, 1);
+        lu.solve_in_place_with_conj(
+            Conj::No,
+            rhs_mat,
+            Par::Seq,
+            MemStack::new(&mut self.solve_mem),
+        );
+        match rhs.iter().position(|v| !v.is_finite()) {
+            Some(index) => Err(DaeError::SingularJacobian { index }),
+            None => Ok(()),
+        }
+    }
+}
+
+fn lu_error(e: LuError, symbolic: Option<&SymbolicLu<usize>>) -> DaeError {
+    match e {
+        LuError::SymbolicSingular { index } => {
+            // `index` counts columns in the fill-reducing order; map back to the original.
+            let col = symbolic
+                .and_then(|s| s.col_perm().arrays().0.get(index).copied())
+                .unwrap_or(index);
+            DaeError::SingularJacobian { index: col }
+        }
+        LuError::Generic(g) => DaeError::Backend(format!("{g:?}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tridiag(n: usize) -> (CscPattern, Vec<usize>, Vec<f64>) {
+        let mut pairs = Vec::new();
+        let mut vals = Vec::new();
+        for i in 0..n {
+            pairs.push((i, i));
+            vals.push(4.0);
+            if i > 0 {
+                pairs.push((i, i - 1));
+                vals.push(-1.0);
+                pairs.push((i - 1, i));
+                vals.push(-2.0);
+            }
+        }
+        // A duplicate entry: must add up.
+        pairs.push((0, 0));
+        vals.push(1.0);
+        let (p, slots) = CscPattern::from_pairs(n, &pairs).unwrap();
+        (p, slots, vals)
+    }
+
+    #[test]
+    fn solves_tridiagonal_with_every_kind() {
+        let n = 30;
+        for kind in [LuKind::Simplicial, LuKind::Supernodal, LuKind::Auto] {
+            let (p, slots, vals) = tridiag(n);
+            let mut lu = SparseLu::new(&p, kind).unwrap();
+            let v = lu.values_mut();
+            for (k, &s) in slots.iter().enumerate() {
+                v[s] += vals[k];
+            }
+            lu.factor().unwrap();
+            let xs: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+            // b = A xs computed from the pair list.
+            let (pairs, _) = (tridiag_pairs(n), ());
+            let mut b = vec![0.0; n];
+            for (k, &(r, c)) in pairs.iter().enumerate() {
+                b[r] += vals[k] * xs[c];
+            }
+            lu.solve_in_place(&mut b).unwrap();
+            for i in 0..n {
+                assert!((b[i] - xs[i]).abs() < 1e-12, "{kind:?} {i}");
+            }
+        }
+    }
+
+    fn tridiag_pairs(n: usize) -> Vec<(usize, usize)> {
+        let mut pairs = Vec::new();
+        for i in 0..n {
+            pairs.push((i, i));
+            if i > 0 {
+                pairs.push((i, i - 1));
+                pairs.push((i - 1, i));
+            }
+        }
+        pairs.push((0, 0));
+        pairs
+    }
+
+    #[test]
+    fn structurally_singular_names_a_column() {
+        // Column 1 has no entries.
+        let pairs = [(0, 0), (1, 0), (2, 2)];
+        let (p, _) = CscPattern::from_pairs(3, &pairs).unwrap();
+        let mut lu = SparseLu::new(&p, LuKind::Simplicial).unwrap();
+        lu.values_mut().fill(1.0);
+        match lu.factor() {
+            Err(DaeError::SingularJacobian { .. }) => {}
+            other => panic!("unexpected {other:?}"),
+        }
+    }
+
+    #[test]
+    fn numerically_singular_is_an_error() {
+        let pairs = [(0, 0), (0, 1), (1, 0), (1, 1)];
+        let (p, _) = CscPattern::from_pairs(2, &pairs).unwrap();
+        let mut lu = SparseLu::new(&p, LuKind::Simplicial).unwrap();
+        lu.values_mut().fill(1.0);
+        let r = lu.factor().and_then(|_| lu.solve_in_place(&mut [1.0, 2.0]));
+        assert!(matches!(r, Err(DaeError::SingularJacobian { .. })), "{r:?}");
+    }
+
+    #[test]
+    fn out_of_range_pair_is_rejected() {
+        let r = CscPattern::from_pairs(2, &[(0, 2)]);
+        assert!(matches!(
+            r,
+            Err(DaeError::IndexOutOfRange {
+                row: 0,
+                col: 2,
+                n: 2
+            })
+        ));
+    }
+}
