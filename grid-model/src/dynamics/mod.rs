@@ -1,6 +1,7 @@
 //! Time-domain dynamics: device models and the grid DAE that dae-solver integrates.
 
 pub mod device;
+pub mod event;
 pub mod models;
 
 pub use device::{
