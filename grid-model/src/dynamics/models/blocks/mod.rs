@@ -1,0 +1,18 @@
+//! Reusable pieces of controller models (ANDES-style blocks): first-order lag, lead-lag,
+//! washout, the PSS/E quadratic exciter saturation fit, parameter validation and the
+//! layout of optional states (a block whose time constant is zero is bypassed and owns no
+//! state).
+
+pub mod dc_exciter;
+mod layout;
+mod linear;
+mod ports;
+mod saturation;
+mod validate;
+
+pub use dc_exciter::{DcExciter, DcExciterData};
+pub use layout::StateLayout;
+pub use linear::{clamp, lag_rate, lead_lag_out, washout_out};
+pub use ports::{exciter_ports, governor_ports, init_error};
+pub use saturation::QuadSat;
+pub use validate::{expect_len, finite, non_negative, positive};
