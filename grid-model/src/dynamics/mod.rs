@@ -2,7 +2,10 @@
 
 pub mod device;
 pub mod event;
+pub mod grid;
 pub mod models;
+pub mod testbench;
+pub mod trajectory;
 
 pub use device::{
     bus_vi, bus_vr, Device, InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement,

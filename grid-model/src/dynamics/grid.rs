@@ -1,0 +1,517 @@
+//! The grid DAE: the network in rectangular current-balance form, solved simultaneously
+//! with every device's equations, as a [`dae_solver::DaeProblem`].
+//!
+//! Unknowns: `x` = every device's states; `y` = `[Vr, Vi]` per bus, then every device's
+//! algebraic variables. Bus rows are `Σ_j Y_ij·V_j − I_inj = 0`, where `Y` is the Ybus plus
+//! constant-impedance loads, machine Norton admittances and fault admittances, and `I_inj`
+//! comes from the devices. The frame is synchronous at nominal frequency: there is no slack,
+//! so each island keeps its own frequency. Buses of an island without an in-service machine
+//! are de-energised: their rows become `Vr = 0`, `Vi = 0`.
+
+use dae_solver::{DaeProblem, StateLimit};
+use faer::c64;
+
+use super::device::{Device, Var, MAX_LOCAL};
+use crate::network::{Islands, Topology, Ybus};
+
+/// The switchable status of the network and its devices: small, `Clone`, part of every
+/// simulation snapshot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NetworkStatus {
+    /// Branch in service.
+    pub branch_on: Vec<bool>,
+    /// Bus connected (false after a bus disconnection).
+    pub bus_on: Vec<bool>,
+    /// Bus energised: connected and in an island with an in-service machine.
+    pub bus_live: Vec<bool>,
+    /// Device in service.
+    pub device_on: Vec<bool>,
+    /// Fault admittance per bus (zero = no fault), pu.
+    pub fault: Vec<c64>,
+    /// Load scale relative to its initial demand, per case load.
+    pub load_scale: Vec<f64>,
+}
+
+/// Where each device's equations and Jacobian entries live.
+#[derive(Debug, Clone)]
+struct Layout {
+    /// Per device: range into `inputs`/`outputs`.
+    dev_in: Vec<(usize, usize)>,
+    dev_out: Vec<(usize, usize)>,
+    /// Flattened global indices into `z = [x; y]` (inputs) and `[f; g]` (outputs).
+    inputs: Vec<usize>,
+    outputs: Vec<usize>,
+    /// Per device: first Jacobian slot of its dense `outputs × inputs` block.
+    dev_slot: Vec<usize>,
+    /// Global row of every Jacobian slot.
+    slot_row: Vec<usize>,
+    /// Per device: (own states, own algebraics).
+    own: Vec<(usize, usize)>,
+}
+
+/// The grid DAE.
+#[derive(Debug, Clone)]
+pub struct GridDae {
+    ybus: Ybus,
+    topology: Topology,
+    /// (from, to) bus indices of every branch.
+    ends: Vec<(usize, usize)>,
+    devices: Vec<Box<dyn Device>>,
+    /// Index of the machine device serving each generator, if any.
+    machine_of_gen: Vec<Option<usize>>,
+    /// Devices that depend on each device (controllers of a machine).
+    dependents: Vec<Vec<usize>>,
+    /// Constant-impedance admittance of each case load at scale 1, and its bus.
+    load_y: Vec<(usize, c64)>,
+    n_x: usize,
+    n_y: usize,
+    layout: Layout,
+    limits: Vec<StateLimit>,
+    status: NetworkStatus,
+    islands: Islands,
+    /// Bumped whenever the status changes, so callers can tell a snapshot is stale.
+    generation: u64,
+}
+
+impl GridDae {
+    /// Assembles the DAE. `ybus` already holds the constant-impedance loads and the
+    /// Norton admittances of in-service devices. `n_x`, `n_y` are the total unknown counts
+    /// (`n_y` includes the `2·n_bus` bus voltages).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn new(
+        ybus: Ybus,
+        topology: Topology,
+        ends: Vec<(usize, usize)>,
+        devices: Vec<Box<dyn Device>>,
+        machine_of_gen: Vec<Option<usize>>,
+        dependents: Vec<Vec<usize>>,
+        load_y: Vec<(usize, c64)>,
+        n_x: usize,
+        n_y: usize,
+        branch_on: Vec<bool>,
+        bus_on: Vec<bool>,
+    ) -> Self {
+        let n_bus = ybus.n_bus();
+        let layout = build_layout(&ybus, &devices, n_x);
+        let limits = collect_limits(&devices);
+        let n_loads = load_y.len();
+        let status = NetworkStatus {
+            branch_on,
+            bus_on,
+            bus_live: vec![true; n_bus],
+            device_on: vec![true; devices.len()],
+            fault: vec![c64::new(0.0, 0.0); n_bus],
+            load_scale: vec![1.0; n_loads],
+        };
+        let islands = Islands::default();
+        let mut dae = GridDae {
+            ybus,
+            topology,
+            ends,
+            devices,
+            machine_of_gen,
+            dependents,
+            load_y,
+            n_x,
+            n_y,
+            layout,
+            limits,
+            status,
+            islands,
+            generation: 0,
+        };
+        dae.refresh_islands();
+        dae
+    }
+
+    /// Number of buses.
+    pub fn n_bus(&self) -> usize {
+        self.ybus.n_bus()
+    }
+
+    /// The devices, in initialisation order.
+    pub fn devices(&self) -> &[Box<dyn Device>] {
+        &self.devices
+    }
+
+    /// Mutable access to the devices (for initialisation).
+    pub(crate) fn devices_mut(&mut self) -> &mut [Box<dyn Device>] {
+        &mut self.devices
+    }
+
+    /// The machine device of generator `g`, if it has one.
+    pub fn machine_of_generator(&self, g: usize) -> Option<usize> {
+        self.machine_of_gen.get(g).copied().flatten()
+    }
+
+    /// The current status.
+    pub fn status(&self) -> &NetworkStatus {
+        &self.status
+    }
+
+    /// The current islands.
+    pub fn islands(&self) -> &Islands {
+        &self.islands
+    }
+
+    /// The network admittance matrix in use (Ybus plus loads, Norton sources and faults).
+    pub fn ybus(&self) -> &Ybus {
+        &self.ybus
+    }
+
+    /// Counter bumped on every status change.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Sets a branch's status. Returns whether it changed.
+    pub fn set_branch(&mut self, k: usize, on: bool) -> bool {
+        if self.status.branch_on[k] == on {
+            return false;
+        }
+        self.status.branch_on[k] = on;
+        let both_ends = self.branch_ends_on(k);
+        self.ybus.set_branch_status(k, on && both_ends);
+        self.refresh_islands();
+        true
+    }
+
+    fn branch_ends_on(&self, k: usize) -> bool {
+        let (f, t) = self.ends[k];
+        self.status.bus_on[f] && self.status.bus_on[t]
+    }
+
+    /// Applies (`Some`) or clears (`None`) a fault admittance at a bus.
+    pub fn set_fault(&mut self, bus: usize, y: Option<c64>) {
+        let new = y.unwrap_or(c64::new(0.0, 0.0));
+        let old = self.status.fault[bus];
+        self.ybus.add_diag(bus, new - old);
+        self.status.fault[bus] = new;
+        self.generation += 1;
+    }
+
+    /// Sets load `k`'s scale (0 trips it).
+    pub fn set_load_scale(&mut self, k: usize, scale: f64) {
+        let (bus, y) = self.load_y[k];
+        let old = self.status.load_scale[k];
+        self.ybus.add_diag(bus, y * (scale - old));
+        self.status.load_scale[k] = scale;
+        self.generation += 1;
+    }
+
+    /// Takes a device (and every device that depends on it) out of service.
+    pub fn trip_device(&mut self, d: usize) {
+        let mut stack = vec![d];
+        while let Some(d) = stack.pop() {
+            if !self.status.device_on[d] {
+                continue;
+            }
+            self.status.device_on[d] = false;
+            if let Some((bus, y)) = self.devices[d].norton_admittance() {
+                self.ybus.add_diag(bus, -y);
+            }
+            stack.extend(self.dependents[d].iter().copied());
+        }
+        self.refresh_islands();
+    }
+
+    /// Disconnects a bus: its branches open, its loads and devices trip.
+    pub fn disconnect_bus(&mut self, bus: usize) {
+        if !self.status.bus_on[bus] {
+            return;
+        }
+        self.status.bus_on[bus] = false;
+        for k in 0..self.ends.len() {
+            let (f, t) = self.ends[k];
+            if (f == bus || t == bus) && self.status.branch_on[k] {
+                self.ybus.set_branch_status(k, false);
+            }
+        }
+        for k in 0..self.load_y.len() {
+            if self.load_y[k].0 == bus {
+                self.set_load_scale(k, 0.0);
+            }
+        }
+        let at_bus: Vec<usize> = (0..self.devices.len())
+            .filter(|&d| {
+                self.devices[d]
+                    .machine_links()
+                    .is_some_and(|m| m.bus == bus)
+            })
+            .collect();
+        for d in at_bus {
+            self.trip_device(d);
+        }
+        self.refresh_islands();
+    }
+
+    /// Recomputes islands and which buses are energised.
+    fn refresh_islands(&mut self) {
+        let branch_eff: Vec<bool> = (0..self.status.branch_on.len())
+            .map(|k| self.status.branch_on[k] && self.branch_ends_on(k))
+            .collect();
+        self.islands = self.topology.islands(&branch_eff, &self.status.bus_on);
+        let mut has_machine = vec![false; self.islands.count];
+        for (d, dev) in self.devices.iter().enumerate() {
+            if let (true, Some(m)) = (self.status.device_on[d], dev.machine_links()) {
+                if let Some(isl) = self.islands.of_bus[m.bus] {
+                    has_machine[isl as usize] = true;
+                }
+            }
+        }
+        for (b, live) in self.status.bus_live.iter_mut().enumerate() {
+            *live = self.islands.of_bus[b].is_some_and(|i| has_machine[i as usize]);
+        }
+        self.generation += 1;
+    }
+
+    /// Restores a status saved earlier from the same DAE (a snapshot), updating the
+    /// admittances to match.
+    pub fn restore_status(&mut self, status: &NetworkStatus) {
+        if &self.status == status {
+            return;
+        }
+        for (k, &on) in status.branch_on.iter().enumerate() {
+            let (f, t) = self.ends[k];
+            let eff = on && status.bus_on[f] && status.bus_on[t];
+            self.ybus.set_branch_status(k, eff);
+        }
+        for b in 0..self.n_bus() {
+            self.ybus
+                .add_diag(b, status.fault[b] - self.status.fault[b]);
+        }
+        for k in 0..self.load_y.len() {
+            let (bus, y) = self.load_y[k];
+            let ds = status.load_scale[k] - self.status.load_scale[k];
+            self.ybus.add_diag(bus, y * ds);
+        }
+        for d in 0..self.devices.len() {
+            if status.device_on[d] != self.status.device_on[d] {
+                if let Some((bus, y)) = self.devices[d].norton_admittance() {
+                    let sign = if status.device_on[d] { 1.0 } else { -1.0 };
+                    self.ybus.add_diag(bus, y * sign);
+                }
+            }
+        }
+        self.status = status.clone();
+        self.refresh_islands();
+    }
+
+    fn z(&self, x: &[f64], y: &[f64], i: usize) -> f64 {
+        if i < self.n_x {
+            x[i]
+        } else {
+            y[i - self.n_x]
+        }
+    }
+
+    fn gather(&self, d: usize, x: &[f64], y: &[f64], buf: &mut [f64; MAX_LOCAL]) -> usize {
+        let (a, b) = self.layout.dev_in[d];
+        for (k, &i) in self.layout.inputs[a..b].iter().enumerate() {
+            buf[k] = self.z(x, y, i);
+        }
+        b - a
+    }
+
+    fn network_residual(&self, y: &[f64], g: &mut [f64]) {
+        let m = self.ybus.matrix();
+        let (col_ptr, row_idx, val) = (m.symbolic().col_ptr(), m.symbolic().row_idx(), m.val());
+        for j in 0..self.n_bus() {
+            let (vr, vi) = (y[2 * j], y[2 * j + 1]);
+            for p in col_ptr[j]..col_ptr[j + 1] {
+                let (i, yij) = (row_idx[p], val[p]);
+                g[2 * i] += yij.re * vr - yij.im * vi;
+                g[2 * i + 1] += yij.im * vr + yij.re * vi;
+            }
+        }
+    }
+}
+
+impl DaeProblem for GridDae {
+    fn n_diff(&self) -> usize {
+        self.n_x
+    }
+
+    fn n_alg(&self) -> usize {
+        self.n_y
+    }
+
+    fn residual(&self, t: f64, x: &[f64], y: &[f64], f: &mut [f64], g: &mut [f64]) {
+        f.fill(0.0);
+        g.fill(0.0);
+        self.network_residual(y, g);
+        let mut inp = [0.0; MAX_LOCAL];
+        let mut out = [0.0; MAX_LOCAL];
+        for d in 0..self.devices.len() {
+            let (a, b) = self.layout.dev_out[d];
+            if self.status.device_on[d] {
+                let n_in = self.gather(d, x, y, &mut inp);
+                self.devices[d].eval(t, &inp[..n_in], &mut out[..b - a]);
+                for (k, &row) in self.layout.outputs[a..b].iter().enumerate() {
+                    add_row(f, g, self.n_x, row, out[k]);
+                }
+            } else {
+                // Out of service: states frozen (f = 0), own algebraics pinned to 0.
+                let (nx, ny) = self.layout.own[d];
+                for &row in &self.layout.outputs[a + nx..a + nx + ny] {
+                    add_row(f, g, self.n_x, row, self.z(x, y, row));
+                }
+            }
+        }
+        for (b, &live) in self.status.bus_live.iter().enumerate() {
+            if !live {
+                g[2 * b] = y[2 * b];
+                g[2 * b + 1] = y[2 * b + 1];
+            }
+        }
+    }
+
+    fn jacobian_pattern(&self, pattern: &mut Vec<(usize, usize)>) {
+        let n_x = self.n_x;
+        let m = self.ybus.matrix();
+        let (col_ptr, row_idx) = (m.symbolic().col_ptr(), m.symbolic().row_idx());
+        for j in 0..self.n_bus() {
+            for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+                let (r, c) = (n_x + 2 * i, n_x + 2 * j);
+                pattern.extend_from_slice(&[(r, c), (r, c + 1), (r + 1, c), (r + 1, c + 1)]);
+            }
+        }
+        for d in 0..self.devices.len() {
+            let (a, b) = self.layout.dev_out[d];
+            let (c, e) = self.layout.dev_in[d];
+            for &row in &self.layout.outputs[a..b] {
+                for &col in &self.layout.inputs[c..e] {
+                    pattern.push((row, col));
+                }
+            }
+        }
+    }
+
+    fn jacobian_values(&self, t: f64, x: &[f64], y: &[f64], values: &mut [f64]) {
+        let val = self.ybus.matrix().val();
+        for (p, yij) in val.iter().enumerate() {
+            values[4 * p..4 * p + 4].copy_from_slice(&[yij.re, -yij.im, yij.im, yij.re]);
+        }
+        let mut inp = [0.0; MAX_LOCAL];
+        for d in 0..self.devices.len() {
+            let (a, b) = self.layout.dev_out[d];
+            let n_in = self.layout.dev_in[d].1 - self.layout.dev_in[d].0;
+            let s0 = self.layout.dev_slot[d];
+            let block = &mut values[s0..s0 + (b - a) * n_in];
+            if self.status.device_on[d] {
+                self.gather(d, x, y, &mut inp);
+                self.devices[d].jacobian(t, &inp[..n_in], block);
+            } else {
+                block.fill(0.0);
+                let (nx, ny) = self.layout.own[d];
+                for k in nx..nx + ny {
+                    block[k * n_in + k] = 1.0;
+                }
+            }
+        }
+        self.pin_dead_rows(values);
+    }
+
+    fn state_limits(&self) -> &[StateLimit] {
+        &self.limits
+    }
+}
+
+impl GridDae {
+    /// De-energised bus rows become identity rows.
+    fn pin_dead_rows(&self, values: &mut [f64]) {
+        if self.status.bus_live.iter().all(|&l| l) {
+            return;
+        }
+        let n_x = self.n_x;
+        let dead_row = |row: usize| {
+            row >= n_x && row - n_x < 2 * self.n_bus() && !self.status.bus_live[(row - n_x) / 2]
+        };
+        for (s, &row) in self.layout.slot_row.iter().enumerate() {
+            if dead_row(row) {
+                values[s] = 0.0;
+            }
+        }
+        for (b, &live) in self.status.bus_live.iter().enumerate() {
+            if !live {
+                let p = self.ybus.diag_slot(b);
+                values[4 * p] = 1.0;
+                values[4 * p + 3] = 1.0;
+            }
+        }
+    }
+}
+
+fn add_row(f: &mut [f64], g: &mut [f64], n_x: usize, row: usize, v: f64) {
+    if row < n_x {
+        f[row] += v;
+    } else {
+        g[row - n_x] += v;
+    }
+}
+
+fn flat(v: Var, n_x: usize) -> usize {
+    match v {
+        Var::X(i) => i,
+        Var::Y(i) => n_x + i,
+    }
+}
+
+fn build_layout(ybus: &Ybus, devices: &[Box<dyn Device>], n_x: usize) -> Layout {
+    let nnz = ybus.matrix().val().len();
+    let net_slots = 4 * nnz;
+    let mut lay = Layout {
+        dev_in: Vec::with_capacity(devices.len()),
+        dev_out: Vec::with_capacity(devices.len()),
+        inputs: Vec::new(),
+        outputs: Vec::new(),
+        dev_slot: Vec::with_capacity(devices.len()),
+        slot_row: Vec::with_capacity(net_slots),
+        own: Vec::with_capacity(devices.len()),
+    };
+    let m = ybus.matrix();
+    let (col_ptr, row_idx) = (m.symbolic().col_ptr(), m.symbolic().row_idx());
+    for j in 0..ybus.n_bus() {
+        for &i in &row_idx[col_ptr[j]..col_ptr[j + 1]] {
+            let r = n_x + 2 * i;
+            lay.slot_row.extend_from_slice(&[r, r, r + 1, r + 1]);
+        }
+    }
+    let mut slot = net_slots;
+    for dev in devices {
+        let ports = dev.ports();
+        let a = lay.inputs.len();
+        lay.inputs
+            .extend(ports.inputs.iter().map(|&v| flat(v, n_x)));
+        lay.dev_in.push((a, lay.inputs.len()));
+        let o = lay.outputs.len();
+        lay.outputs
+            .extend(ports.outputs.iter().map(|&v| flat(v, n_x)));
+        lay.dev_out.push((o, lay.outputs.len()));
+        lay.dev_slot.push(slot);
+        for &row in &lay.outputs[o..] {
+            lay.slot_row
+                .extend(std::iter::repeat_n(row, ports.inputs.len()));
+        }
+        slot += ports.inputs.len() * ports.outputs.len();
+        lay.own
+            .push((dev.state_names().len(), dev.algeb_names().len()));
+    }
+    lay
+}
+
+fn collect_limits(devices: &[Box<dyn Device>]) -> Vec<StateLimit> {
+    let mut limits = Vec::new();
+    for dev in devices {
+        for l in dev.limits() {
+            if let Var::X(i) = dev.ports().inputs[l.state] {
+                limits.push(StateLimit {
+                    state: i,
+                    lo: l.lo,
+                    hi: l.hi,
+                });
+            }
+        }
+    }
+    limits
+}
