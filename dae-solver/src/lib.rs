@@ -3,10 +3,15 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod integrator;
 pub mod linsolve;
+pub mod options;
 pub mod problem;
 pub mod state;
 
 pub use error::DaeError;
+pub use integrator::{AdvanceInfo, Integrator, Stats, StepInfo};
+pub use linsolve::LuKind;
+pub use options::{Method, NewtonPolicy, Options};
 pub use problem::{DaeProblem, StateLimit};
 pub use state::{Clamp, DaeState};
