@@ -189,6 +189,11 @@ pub trait Device: std::fmt::Debug + Send + Sync + DeviceClone {
         None
     }
 
+    /// Notes about the data gathered at construction (e.g. a ZSOURCE that differs from X″d).
+    fn warnings(&self) -> &[String] {
+        &[]
+    }
+
     /// Initialises own states (and set-points such as `Vref`, `Pref`) so that every own
     /// derivative is zero at the power-flow operating point.
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError>;

@@ -155,8 +155,18 @@ impl fmt::Display for EventSpec {
                 x,
                 ..
             } => write!(f, "fault:{bus}:{t_on}:{t_off}:{x}"),
-            EventSpec::Trip { from, to, ckt: c, t } => write!(f, "trip:{from}-{to}{}:{t}", ckt(c)),
-            EventSpec::Close { from, to, ckt: c, t } => {
+            EventSpec::Trip {
+                from,
+                to,
+                ckt: c,
+                t,
+            } => write!(f, "trip:{from}-{to}{}:{t}", ckt(c)),
+            EventSpec::Close {
+                from,
+                to,
+                ckt: c,
+                t,
+            } => {
                 write!(f, "close:{from}-{to}{}:{t}", ckt(c))
             }
             EventSpec::GenTrip { bus, id, t } => write!(f, "gentrip:{bus}{}:{t}", ckt(id)),
@@ -370,7 +380,9 @@ impl EventSpec {
             }
             EventSpec::BusDisconnect { bus, t } => vec![Action {
                 t: check_t(*t)?,
-                kind: ActionKind::BusDisconnect { bus: bus_idx(*bus)? },
+                kind: ActionKind::BusDisconnect {
+                    bus: bus_idx(*bus)?,
+                },
             }],
         })
     }
@@ -414,7 +426,14 @@ mod tests {
             }
         );
         let g: EventSpec = "gentrip:38:2.5".parse().unwrap();
-        assert!(matches!(g, EventSpec::GenTrip { bus: 38, id: None, .. }));
+        assert!(matches!(
+            g,
+            EventSpec::GenTrip {
+                bus: 38,
+                id: None,
+                ..
+            }
+        ));
         let l: EventSpec = "load:4:1:0.5".parse().unwrap();
         assert!(matches!(l, EventSpec::Load { bus: 4, factor, .. } if factor == 0.5));
     }

@@ -32,6 +32,17 @@ pub struct NetworkStatus {
     pub load_scale: Vec<f64>,
 }
 
+/// Names and bases the outputs need.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GridMeta {
+    /// System base, MVA.
+    pub base_mva: f64,
+    /// External number of every bus.
+    pub bus_number: Vec<u32>,
+    /// Machine identifier of every generator.
+    pub gen_id: Vec<String>,
+}
+
 /// Where each device's equations and Jacobian entries live.
 #[derive(Debug, Clone)]
 struct Layout {
@@ -71,6 +82,7 @@ pub struct GridDae {
     islands: Islands,
     /// Bumped whenever the status changes, so callers can tell a snapshot is stale.
     generation: u64,
+    meta: GridMeta,
 }
 
 impl GridDae {
@@ -90,6 +102,7 @@ impl GridDae {
         n_y: usize,
         branch_on: Vec<bool>,
         bus_on: Vec<bool>,
+        meta: GridMeta,
     ) -> Self {
         let n_bus = ybus.n_bus();
         let layout = build_layout(&ybus, &devices, n_x);
@@ -119,9 +132,15 @@ impl GridDae {
             status,
             islands,
             generation: 0,
+            meta,
         };
         dae.refresh_islands();
         dae
+    }
+
+    /// Names and bases.
+    pub fn meta(&self) -> &GridMeta {
+        &self.meta
     }
 
     /// Number of buses.
@@ -132,6 +151,11 @@ impl GridDae {
     /// The devices, in initialisation order.
     pub fn devices(&self) -> &[Box<dyn Device>] {
         &self.devices
+    }
+
+    /// Re-reads the devices' state limits (some are set at initialisation).
+    pub(crate) fn refresh_limits(&mut self) {
+        self.limits = collect_limits(&self.devices);
     }
 
     /// Mutable access to the devices (for initialisation).

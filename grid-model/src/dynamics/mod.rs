@@ -1,8 +1,11 @@
 //! Time-domain dynamics: device models and the grid DAE that dae-solver integrates.
 
 pub mod device;
+pub mod build;
 pub mod event;
 pub mod grid;
+pub mod registry;
+pub mod sim;
 pub mod models;
 pub mod testbench;
 pub mod trajectory;

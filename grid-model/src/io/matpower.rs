@@ -1,1 +1,821 @@
 //! MATPOWER version-2 case files (`.m`).
+//!
+//! Reads `mpc.baseMVA`, `mpc.bus`, `mpc.gen`, `mpc.branch` and (if present) `mpc.bus_name`;
+//! `mpc.version` and `mpc.gencost` are ignored and any other `mpc.*` field is skipped with a
+//! warning in [`Case::warnings`]. The lexer understands `%` comments, `...` continuations,
+//! rows ended by `;` or a newline, matrices spanning lines, numbers such as `1e-3` and `Inf`.
+//!
+//! Conventions: powers in MW/MVAr are divided by `baseMVA`; a nonzero Pd/Qd becomes a
+//! constant-power [`Load`] with id `"1"`; a nonzero Gs/Bs becomes a [`Shunt`]; a branch with
+//! TAP 0 gets tap 1.0, and a nonzero tap or shift makes it a [`BranchKind::Transformer`];
+//! bus type 4 is [`BusType::Isolated`]; several generators at one bus get ids "1", "2", ….
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use super::ParseError;
+use crate::case::{Area, Branch, BranchKind, Bus, BusType, Case, Generator, Load, Shunt};
+
+/// Reads a MATPOWER `.m` case file.
+pub fn read_matpower(path: impl AsRef<Path>) -> Result<Case, ParseError> {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path).map_err(|e| ParseError {
+        file: path.to_path_buf(),
+        line: 0,
+        field: "file".into(),
+        message: e.to_string(),
+    })?;
+    let mut case = parse_matpower(&text, path)?;
+    case.source = Some(path.to_path_buf());
+    Ok(case)
+}
+
+/// Parses the text of a MATPOWER `.m` case; `file` is used in error messages and for the case name.
+pub fn parse_matpower(text: &str, file: &Path) -> Result<Case, ParseError> {
+    let tokens = lex(text, file)?;
+    let fields = collect_fields(&tokens, file)?;
+    build_case(&fields, file)
+}
+
+// ---------------------------------------------------------------------------
+// Lexer
+
+#[derive(Debug, Clone, PartialEq)]
+enum Tok<'a> {
+    Word(&'a str),
+    Str(&'a str),
+    Eq,
+    Open(char),
+    Close(char),
+    Semi,
+    Comma,
+    Newline,
+}
+
+#[derive(Debug, Clone)]
+struct Token<'a> {
+    tok: Tok<'a>,
+    line: usize,
+}
+
+fn err(file: &Path, line: usize, field: &str, message: impl Into<String>) -> ParseError {
+    ParseError {
+        file: file.to_path_buf(),
+        line,
+        field: field.to_string(),
+        message: message.into(),
+    }
+}
+
+fn is_word_char(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || matches!(c, b'_' | b'.' | b'+' | b'-')
+}
+
+fn lex<'a>(text: &'a str, file: &Path) -> Result<Vec<Token<'a>>, ParseError> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    let mut line = 1;
+    while i < bytes.len() {
+        let c = bytes[i];
+        match c {
+            b'\n' => {
+                out.push(Token {
+                    tok: Tok::Newline,
+                    line,
+                });
+                line += 1;
+                i += 1;
+            }
+            b' ' | b'\t' | b'\r' => i += 1,
+            b'%' => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'.' if bytes[i..].starts_with(b"...") => {
+                // Continuation: drop the rest of the line and its newline.
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                if i < bytes.len() {
+                    line += 1;
+                    i += 1;
+                }
+            }
+            b'=' => {
+                out.push(Token { tok: Tok::Eq, line });
+                i += 1;
+            }
+            b'[' | b'{' | b'(' => {
+                out.push(Token {
+                    tok: Tok::Open(c as char),
+                    line,
+                });
+                i += 1;
+            }
+            b']' | b'}' | b')' => {
+                out.push(Token {
+                    tok: Tok::Close(c as char),
+                    line,
+                });
+                i += 1;
+            }
+            b';' => {
+                out.push(Token {
+                    tok: Tok::Semi,
+                    line,
+                });
+                i += 1;
+            }
+            b',' => {
+                out.push(Token {
+                    tok: Tok::Comma,
+                    line,
+                });
+                i += 1;
+            }
+            b'\'' | b'"' => {
+                let start = i + 1;
+                let mut j = start;
+                while j < bytes.len() && bytes[j] != c && bytes[j] != b'\n' {
+                    j += 1;
+                }
+                if j >= bytes.len() || bytes[j] != c {
+                    return Err(err(file, line, "string", "unterminated string"));
+                }
+                out.push(Token {
+                    tok: Tok::Str(&text[start..j]),
+                    line,
+                });
+                i = j + 1;
+            }
+            _ if is_word_char(c) => {
+                let start = i;
+                while i < bytes.len() && is_word_char(bytes[i]) {
+                    // `1e-3` and `-2` are one word; a `...` continuation ends it.
+                    if bytes[i..].starts_with(b"...") {
+                        break;
+                    }
+                    i += 1;
+                }
+                out.push(Token {
+                    tok: Tok::Word(&text[start..i]),
+                    line,
+                });
+            }
+            _ => {
+                // Anything else (operators in code we skip) becomes its own word.
+                let ch_len = text[i..].chars().next().map_or(1, char::len_utf8);
+                out.push(Token {
+                    tok: Tok::Word(&text[i..i + ch_len]),
+                    line,
+                });
+                i += ch_len;
+            }
+        }
+    }
+    Ok(out)
+}
+
+// ---------------------------------------------------------------------------
+// Statements `mpc.NAME = value;`
+
+/// One matrix cell: its text and line.
+#[derive(Debug, Clone, Copy)]
+struct Cell<'a> {
+    text: &'a str,
+    line: usize,
+}
+
+/// A matrix row with the line it starts on.
+#[derive(Debug, Clone)]
+struct Row<'a> {
+    line: usize,
+    cells: Vec<Cell<'a>>,
+}
+
+#[derive(Debug, Clone)]
+enum Value<'a> {
+    Scalar(Cell<'a>),
+    Matrix(Vec<Row<'a>>),
+    Cells(Vec<&'a str>),
+    Other,
+}
+
+#[derive(Debug)]
+struct Field<'a> {
+    line: usize,
+    value: Value<'a>,
+}
+
+type Fields<'a> = HashMap<&'a str, Field<'a>>;
+
+fn collect_fields<'a>(toks: &[Token<'a>], file: &Path) -> Result<Fields<'a>, ParseError> {
+    let mut fields = HashMap::new();
+    let mut i = 0;
+    while i < toks.len() {
+        // Statement start: `mpc.NAME =`.
+        let stmt = match (&toks[i].tok, toks.get(i + 1).map(|t| &t.tok)) {
+            (Tok::Word(w), Some(Tok::Eq)) if w.starts_with("mpc.") => Some(&w[4..]),
+            _ => None,
+        };
+        let Some(name) = stmt else {
+            i = skip_statement(toks, i);
+            continue;
+        };
+        let line = toks[i].line;
+        i += 2;
+        let (value, next) = parse_value(toks, i, file, name)?;
+        i = next;
+        fields.insert(name, Field { line, value });
+    }
+    Ok(fields)
+}
+
+/// Skips to just after the end of the current statement (`;` or newline at depth 0).
+fn skip_statement(toks: &[Token<'_>], mut i: usize) -> usize {
+    let mut depth = 0usize;
+    while i < toks.len() {
+        match toks[i].tok {
+            Tok::Open(_) => depth += 1,
+            Tok::Close(_) => depth = depth.saturating_sub(1),
+            Tok::Semi | Tok::Newline if depth == 0 => return i + 1,
+            _ => {}
+        }
+        i += 1;
+    }
+    i
+}
+
+fn parse_value<'a>(
+    toks: &[Token<'a>],
+    i: usize,
+    file: &Path,
+    name: &str,
+) -> Result<(Value<'a>, usize), ParseError> {
+    let Some(first) = toks.get(i) else {
+        let line = toks.last().map_or(0, |t| t.line);
+        return Err(err(file, line, name, "expected a value after `=`"));
+    };
+    match first.tok {
+        Tok::Open('[') => parse_matrix(toks, i + 1, file, name, first.line),
+        Tok::Open('{') => parse_cells(toks, i + 1, file, name, first.line),
+        Tok::Word(w)
+            if matches!(
+                toks.get(i + 1).map(|t| &t.tok),
+                Some(Tok::Semi | Tok::Newline) | None
+            ) =>
+        {
+            let cell = Cell {
+                text: w,
+                line: first.line,
+            };
+            Ok((Value::Scalar(cell), skip_statement(toks, i + 1)))
+        }
+        _ => Ok((Value::Other, skip_statement(toks, i))),
+    }
+}
+
+fn parse_matrix<'a>(
+    toks: &[Token<'a>],
+    mut i: usize,
+    file: &Path,
+    name: &str,
+    open_line: usize,
+) -> Result<(Value<'a>, usize), ParseError> {
+    let mut rows = Vec::new();
+    let mut cur = Row {
+        line: open_line,
+        cells: Vec::new(),
+    };
+    while i < toks.len() {
+        let t = &toks[i];
+        match t.tok {
+            Tok::Close(']') => {
+                if !cur.cells.is_empty() {
+                    rows.push(cur);
+                }
+                return Ok((Value::Matrix(rows), skip_statement(toks, i + 1)));
+            }
+            Tok::Semi | Tok::Newline => {
+                if !cur.cells.is_empty() {
+                    rows.push(std::mem::replace(
+                        &mut cur,
+                        Row {
+                            line: t.line,
+                            cells: Vec::new(),
+                        },
+                    ));
+                }
+            }
+            Tok::Comma => {}
+            Tok::Word(w) | Tok::Str(w) => {
+                if cur.cells.is_empty() {
+                    cur.line = t.line;
+                }
+                cur.cells.push(Cell {
+                    text: w,
+                    line: t.line,
+                });
+            }
+            Tok::Eq | Tok::Open(_) | Tok::Close(_) => {
+                return Err(err(
+                    file,
+                    t.line,
+                    name,
+                    "unexpected symbol inside a matrix (expected numbers, `;` or `]`)",
+                ));
+            }
+        }
+        i += 1;
+    }
+    Err(err(
+        file,
+        open_line,
+        name,
+        "matrix `[` is never closed by `]`",
+    ))
+}
+
+fn parse_cells<'a>(
+    toks: &[Token<'a>],
+    mut i: usize,
+    file: &Path,
+    name: &str,
+    open_line: usize,
+) -> Result<(Value<'a>, usize), ParseError> {
+    let mut cells = Vec::new();
+    let mut depth = 0usize;
+    while i < toks.len() {
+        match toks[i].tok {
+            Tok::Close('}') if depth == 0 => {
+                return Ok((Value::Cells(cells), skip_statement(toks, i + 1)));
+            }
+            Tok::Open(_) => depth += 1,
+            Tok::Close(_) => depth = depth.saturating_sub(1),
+            Tok::Str(s) if depth == 0 => cells.push(s),
+            _ => {}
+        }
+        i += 1;
+    }
+    Err(err(
+        file,
+        open_line,
+        name,
+        "cell array `{` is never closed by `}`",
+    ))
+}
+
+// ---------------------------------------------------------------------------
+// Interpretation
+
+const BUS_COLS: [&str; 13] = [
+    "BUS_I", "BUS_TYPE", "PD", "QD", "GS", "BS", "BUS_AREA", "VM", "VA", "BASE_KV", "ZONE", "VMAX",
+    "VMIN",
+];
+const GEN_COLS: [&str; 10] = [
+    "GEN_BUS",
+    "PG",
+    "QG",
+    "QMAX",
+    "QMIN",
+    "VG",
+    "MBASE",
+    "GEN_STATUS",
+    "PMAX",
+    "PMIN",
+];
+const BRANCH_COLS: [&str; 11] = [
+    "F_BUS",
+    "T_BUS",
+    "BR_R",
+    "BR_X",
+    "BR_B",
+    "RATE_A",
+    "RATE_B",
+    "RATE_C",
+    "TAP",
+    "SHIFT",
+    "BR_STATUS",
+];
+
+/// Typed access to the cells of one row, with errors naming table, column and line.
+struct RowReader<'r, 'a> {
+    file: &'r Path,
+    table: &'static str,
+    cols: &'static [&'static str],
+    row: &'r Row<'a>,
+}
+
+impl RowReader<'_, '_> {
+    fn num(&self, col: usize) -> Result<f64, ParseError> {
+        let field = format!("{}.{}", self.table, self.cols[col]);
+        let cell = self.row.cells[col];
+        parse_number(cell.text).ok_or_else(|| {
+            err(
+                self.file,
+                cell.line,
+                &field,
+                format!("expected a number, found `{}`", cell.text),
+            )
+        })
+    }
+
+    fn int(&self, col: usize) -> Result<i64, ParseError> {
+        let v = self.num(col)?;
+        if v.fract() != 0.0 || !v.is_finite() || v.abs() > 4.0e9 {
+            let field = format!("{}.{}", self.table, self.cols[col]);
+            return Err(err(
+                self.file,
+                self.row.cells[col].line,
+                &field,
+                format!("expected an integer, found `{}`", self.row.cells[col].text),
+            ));
+        }
+        Ok(v as i64)
+    }
+
+    fn bus_number(&self, col: usize) -> Result<u32, ParseError> {
+        let v = self.int(col)?;
+        u32::try_from(v).ok().filter(|&n| n > 0).ok_or_else(|| {
+            let field = format!("{}.{}", self.table, self.cols[col]);
+            err(
+                self.file,
+                self.row.cells[col].line,
+                &field,
+                format!("expected a positive bus number, found {v}"),
+            )
+        })
+    }
+
+    fn status(&self, col: usize) -> Result<bool, ParseError> {
+        Ok(self.num(col)? > 0.0)
+    }
+}
+
+fn parse_number(s: &str) -> Option<f64> {
+    match s {
+        "Inf" | "inf" | "+Inf" => Some(f64::INFINITY),
+        "-Inf" | "-inf" => Some(f64::NEG_INFINITY),
+        _ => {
+            let v: f64 = s.parse().ok()?;
+            // Rust also accepts "nan" / "infinity": only plain numbers here.
+            (v.is_finite()).then_some(v)
+        }
+    }
+}
+
+fn matrix<'f, 'a>(
+    fields: &'f Fields<'a>,
+    name: &'static str,
+    cols: &'static [&'static str],
+    file: &Path,
+) -> Result<&'f [Row<'a>], ParseError> {
+    let field = fields
+        .get(name)
+        .ok_or_else(|| err(file, 0, &format!("mpc.{name}"), "missing"))?;
+    let Value::Matrix(rows) = &field.value else {
+        return Err(err(
+            file,
+            field.line,
+            &format!("mpc.{name}"),
+            "expected a matrix `[ … ]`",
+        ));
+    };
+    for row in rows {
+        if row.cells.len() < cols.len() {
+            let col = cols[row.cells.len()];
+            return Err(err(
+                file,
+                row.line,
+                &format!("{name}.{col}"),
+                format!(
+                    "row has {} columns, at least {} needed (column {} `{col}` missing)",
+                    row.cells.len(),
+                    cols.len(),
+                    row.cells.len() + 1
+                ),
+            ));
+        }
+    }
+    Ok(rows)
+}
+
+fn case_name(file: &Path) -> String {
+    file.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+fn build_case(fields: &Fields<'_>, file: &Path) -> Result<Case, ParseError> {
+    let base = match fields.get("baseMVA") {
+        Some(Field {
+            value: Value::Scalar(c),
+            ..
+        }) => parse_number(c.text)
+            .filter(|v| *v > 0.0)
+            .ok_or_else(|| err(file, c.line, "mpc.baseMVA", "expected a positive number"))?,
+        Some(f) => return Err(err(file, f.line, "mpc.baseMVA", "expected a number")),
+        None => return Err(err(file, 0, "mpc.baseMVA", "missing")),
+    };
+    let mut case = Case::new(case_name(file), base);
+    let mut names: Vec<&str> = fields.keys().copied().collect();
+    names.sort_by_key(|n| fields[n].line);
+    for name in names {
+        if !matches!(
+            name,
+            "baseMVA" | "bus" | "gen" | "branch" | "bus_name" | "version" | "gencost"
+        ) {
+            case.warnings.push(format!(
+                "{}:{}: mpc.{name} skipped (not used by gridswitch)",
+                file.display(),
+                fields[name].line
+            ));
+        }
+    }
+    if let Some(Field {
+        value: Value::Scalar(c),
+        line,
+    }) = fields.get("version")
+    {
+        if c.text != "2" {
+            case.warnings.push(format!(
+                "{}:{line}: mpc.version is '{}', read as version 2",
+                file.display(),
+                c.text
+            ));
+        }
+    }
+    read_buses(&mut case, fields, file)?;
+    read_gens(&mut case, fields, file)?;
+    read_branches(&mut case, fields, file)?;
+    read_bus_names(&mut case, fields, file);
+    Ok(case)
+}
+
+fn read_buses(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), ParseError> {
+    let rows = matrix(fields, "bus", &BUS_COLS, file)?;
+    let base = case.base_mva;
+    let mut areas: Vec<u32> = Vec::new();
+    for row in rows {
+        let r = RowReader {
+            file,
+            table: "bus",
+            cols: &BUS_COLS,
+            row,
+        };
+        let number = r.bus_number(0)?;
+        if case.bus_idx(number).is_some() {
+            return Err(err(
+                file,
+                row.line,
+                "bus.BUS_I",
+                format!("duplicate bus {number}"),
+            ));
+        }
+        let kind = match r.int(1)? {
+            1 => BusType::Pq,
+            2 => BusType::Pv,
+            3 => BusType::Slack,
+            4 => BusType::Isolated,
+            t => {
+                return Err(err(
+                    file,
+                    row.cells[1].line,
+                    "bus.BUS_TYPE",
+                    format!("expected 1, 2, 3 or 4, found {t}"),
+                ))
+            }
+        };
+        let area = u32::try_from(r.int(6)?).unwrap_or(0);
+        let idx = case.push_bus(Bus {
+            number,
+            name: String::new(),
+            kind,
+            base_kv: r.num(9)?,
+            vm: r.num(7)?,
+            va_deg: r.num(8)?,
+            area,
+            zone: u32::try_from(r.int(10)?).unwrap_or(0),
+            vmax: r.num(11)?,
+            vmin: r.num(12)?,
+        });
+        let (pd, qd, gs, bs) = (r.num(2)?, r.num(3)?, r.num(4)?, r.num(5)?);
+        if pd != 0.0 || qd != 0.0 {
+            case.loads.push(Load {
+                bus: idx,
+                id: "1".into(),
+                in_service: true,
+                p: pd / base,
+                q: qd / base,
+                ip: 0.0,
+                iq: 0.0,
+                yp: 0.0,
+                yq: 0.0,
+            });
+        }
+        if gs != 0.0 || bs != 0.0 {
+            case.shunts.push(Shunt {
+                bus: idx,
+                id: "1".into(),
+                in_service: true,
+                g: gs / base,
+                b: bs / base,
+            });
+        }
+        if !areas.contains(&area) {
+            areas.push(area);
+        }
+    }
+    areas.sort_unstable();
+    case.areas = areas
+        .into_iter()
+        .map(|number| Area {
+            number,
+            name: String::new(),
+        })
+        .collect();
+    Ok(())
+}
+
+fn lookup_bus(case: &Case, r: &RowReader<'_, '_>, col: usize) -> Result<usize, ParseError> {
+    let number = r.bus_number(col)?;
+    case.bus_idx(number).ok_or_else(|| {
+        err(
+            r.file,
+            r.row.cells[col].line,
+            &format!("{}.{}", r.table, r.cols[col]),
+            format!("unknown bus {number}"),
+        )
+    })
+}
+
+fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), ParseError> {
+    let rows = matrix(fields, "gen", &GEN_COLS, file)?;
+    let base = case.base_mva;
+    let mut per_bus: HashMap<usize, usize> = HashMap::new();
+    for row in rows {
+        let r = RowReader {
+            file,
+            table: "gen",
+            cols: &GEN_COLS,
+            row,
+        };
+        let bus = lookup_bus(case, &r, 0)?;
+        let count = per_bus.entry(bus).or_insert(0);
+        *count += 1;
+        let mbase = r.num(6)?;
+        case.generators.push(Generator {
+            bus,
+            id: count.to_string(),
+            in_service: r.status(7)?,
+            pg: r.num(1)? / base,
+            qg: r.num(2)? / base,
+            qmax: r.num(3)? / base,
+            qmin: r.num(4)? / base,
+            vs: r.num(5)?,
+            reg_bus: bus,
+            mbase: if mbase > 0.0 { mbase } else { base },
+            r_source: 0.0,
+            x_source: 0.0,
+            pmax: r.num(8)? / base,
+            pmin: r.num(9)? / base,
+        });
+    }
+    Ok(())
+}
+
+fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), ParseError> {
+    let rows = matrix(fields, "branch", &BRANCH_COLS, file)?;
+    let mut seen: HashMap<(usize, usize), usize> = HashMap::new();
+    for row in rows {
+        let r = RowReader {
+            file,
+            table: "branch",
+            cols: &BRANCH_COLS,
+            row,
+        };
+        let from = lookup_bus(case, &r, 0)?;
+        let to = lookup_bus(case, &r, 1)?;
+        let ratio = r.num(8)?;
+        let shift_deg = r.num(9)?;
+        let kind = if ratio != 0.0 || shift_deg != 0.0 {
+            BranchKind::Transformer
+        } else {
+            BranchKind::Line
+        };
+        // Parallel circuits between the same pair get "1", "2", … in file order.
+        let key = (from.min(to), from.max(to));
+        let n = seen.entry(key).or_insert(0);
+        *n += 1;
+        case.branches.push(Branch {
+            from,
+            to,
+            ckt: n.to_string(),
+            kind,
+            in_service: r.status(10)?,
+            r: r.num(2)?,
+            x: r.num(3)?,
+            b: r.num(4)?,
+            g_from: 0.0,
+            b_from: 0.0,
+            g_to: 0.0,
+            b_to: 0.0,
+            tap: if ratio == 0.0 { 1.0 } else { ratio },
+            shift_deg,
+            rate_a: r.num(5)?,
+            rate_b: r.num(6)?,
+            rate_c: r.num(7)?,
+        });
+    }
+    Ok(())
+}
+
+fn read_bus_names(case: &mut Case, fields: &Fields<'_>, file: &Path) {
+    let Some(field) = fields.get("bus_name") else {
+        return;
+    };
+    match &field.value {
+        Value::Cells(names) if names.len() == case.buses.len() => {
+            for (bus, name) in case.buses.iter_mut().zip(names) {
+                bus.name = name.trim().to_string();
+            }
+        }
+        _ => case.warnings.push(format!(
+            "{}:{}: mpc.bus_name skipped (not a cell array with one name per bus)",
+            file.display(),
+            field.line
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINI: &str = "function mpc = mini
+mpc.version = '2';
+mpc.baseMVA = 100;
+%% bus data
+mpc.bus = [
+\t1\t3\t0\t0\t0\t0\t1\t1.0\t0\t345\t1\t1.1\t0.9;
+\t2\t1\t50 ...
+   10\t0\t5\t2\t1\t0\t345\t1\t1.1\t0.9
+\t3\t2\t1e1\t0\t0\t0\t2\t1\t0\t345\t1\t1.1\t0.9;];
+mpc.gen = [1 0 0 Inf -Inf 1.02 100 1 250 0; 3 20 0 10 -10 1.01 0 1 50 0
+ 3 10 0 10 -10 1.01 0 0 50 0];
+mpc.branch = [
+1 2 0.01 0.1 0.02 0 0 0 0 0 1;
+2 3 0.01 0.1 0.02 0 0 0 0.98 5 0;
+];
+mpc.gencost = [2 0 0 3 0 1 0];
+mpc.areas = [1 1];
+";
+
+    #[test]
+    fn mini_case_conventions() {
+        let case = parse_matpower(MINI, Path::new("mini.m")).unwrap();
+        assert_eq!(case.name, "mini");
+        assert_eq!(case.buses.len(), 3);
+        assert_eq!(case.buses[0].kind, BusType::Slack);
+        assert_eq!(case.buses[1].area, 2);
+        assert_eq!(case.areas.len(), 2);
+        assert_eq!(case.loads.len(), 2);
+        assert!((case.loads[0].p - 0.5).abs() < 1e-15);
+        assert!((case.loads[1].p - 0.1).abs() < 1e-15);
+        assert_eq!(case.shunts.len(), 1);
+        assert!((case.shunts[0].b - 0.05).abs() < 1e-15);
+        assert_eq!(case.generators.len(), 3);
+        assert_eq!(case.generators[0].qmax, f64::INFINITY);
+        assert_eq!(case.generators[2].id, "2");
+        assert!(!case.generators[2].in_service);
+        assert_eq!(case.generators[1].mbase, 100.0);
+        assert_eq!(case.branches[0].kind, BranchKind::Line);
+        assert_eq!(case.branches[0].tap, 1.0);
+        assert_eq!(case.branches[1].kind, BranchKind::Transformer);
+        assert_eq!(case.branches[1].tap, 0.98);
+        assert!(!case.branches[1].in_service);
+        assert_eq!(case.warnings.len(), 1, "{:?}", case.warnings);
+        assert!(case.warnings[0].contains("mpc.areas"));
+    }
+
+    #[test]
+    fn errors_name_line_and_field() {
+        let bad = MINI.replace("1\t1.0\t0\t345", "1\tabc\t0\t345");
+        let e = parse_matpower(&bad, Path::new("m.m")).unwrap_err();
+        assert_eq!((e.line, e.field.as_str()), (6, "bus.VM"), "{e}");
+        assert!(e
+            .to_string()
+            .starts_with("m.m:6: bus.VM: expected a number"));
+
+        let short = MINI.replace("1 2 0.01 0.1 0.02 0 0 0 0 0 1;", "1 2 0.01 0.1;");
+        let e = parse_matpower(&short, Path::new("m.m")).unwrap_err();
+        assert_eq!((e.line, e.field.as_str()), (13, "branch.BR_B"), "{e}");
+
+        let unknown = MINI.replace("2 3 0.01", "2 7 0.01");
+        let e = parse_matpower(&unknown, Path::new("m.m")).unwrap_err();
+        assert_eq!((e.line, e.field.as_str()), (14, "branch.T_BUS"), "{e}");
+        assert!(e.message.contains("unknown bus 7"));
+    }
+}

@@ -1,0 +1,12 @@
+//! One module per subcommand.
+
+pub mod pf;
+
+/// How a command ended when it did not fail outright.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// Done.
+    Success,
+    /// A power flow did not converge (already reported).
+    NotConverged,
+}

@@ -1,0 +1,328 @@
+//! Building the grid DAE from a case, its dynamic data and a solved power flow, and
+//! initialising every device so that the run starts in equilibrium.
+
+use faer::c64;
+
+use super::device::{bus_vi, bus_vr, Device, InitError, InitVars, MachineLinks, Placement};
+use super::grid::{GridDae, GridMeta};
+use super::models::genrou::{MachineInput, SwingForm};
+use super::registry::{self, Constructor};
+use crate::case::Case;
+use crate::error::GridError;
+use crate::io::dyr::{DynamicData, DyrRecord};
+use crate::io::ParseError;
+use crate::network::{Topology, Ybus};
+use crate::powerflow::PowerFlowSolution;
+
+/// Options of the dynamic model.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct DynamicOptions {
+    /// Swing-equation form of every machine. Default PSS/E (`Pm/ω`).
+    pub swing: SwingForm,
+}
+
+/// Errors while building or initialising the dynamic model.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum BuildError {
+    /// A DYR record is invalid.
+    #[error(transparent)]
+    Record(#[from] ParseError),
+    /// A device could not be initialised from the power flow.
+    #[error(transparent)]
+    Init(#[from] InitError),
+    /// The network is unusable.
+    #[error(transparent)]
+    Grid(#[from] GridError),
+    /// The data are inconsistent.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// A built and initialised grid DAE with its starting point.
+#[derive(Debug, Clone)]
+pub struct BuiltModel {
+    /// The DAE.
+    pub dae: GridDae,
+    /// Initial differential states.
+    pub x0: Vec<f64>,
+    /// Initial algebraic variables.
+    pub y0: Vec<f64>,
+    /// Notes gathered while building (skipped records, data substitutions).
+    pub warnings: Vec<String>,
+}
+
+struct Builder<'a> {
+    case: &'a Case,
+    devices: Vec<Box<dyn Device>>,
+    machine_of_gen: Vec<Option<usize>>,
+    dependents: Vec<Vec<usize>>,
+    /// (generator, has exciter, has governor) bookkeeping.
+    attached: Vec<[bool; 2]>,
+    n_x: usize,
+    n_y: usize,
+    warnings: Vec<String>,
+}
+
+/// Builds the grid DAE for `case` with the models of `dyn_data`, initialised at `pf`.
+/// Every in-service generator needs a machine model; controllers of machines that are out
+/// of service are skipped with a warning. Loads become constant admittances at their
+/// power-flow voltage.
+pub fn build(
+    case: &Case,
+    dyn_data: &DynamicData,
+    pf: &PowerFlowSolution,
+    opts: &DynamicOptions,
+) -> Result<BuiltModel, BuildError> {
+    let n_bus = case.buses.len();
+    if pf.vm.len() != n_bus || pf.pg.len() != case.generators.len() {
+        return Err(BuildError::Invalid(
+            "power-flow solution does not match the case".into(),
+        ));
+    }
+    let mut b = Builder {
+        case,
+        devices: Vec::new(),
+        machine_of_gen: vec![None; case.generators.len()],
+        dependents: Vec::new(),
+        attached: vec![[false; 2]; case.generators.len()],
+        n_x: 0,
+        n_y: 2 * n_bus,
+        warnings: Vec::new(),
+    };
+    let mut records: Vec<(&DyrRecord, Constructor)> = dyn_data
+        .records
+        .iter()
+        .filter(|r| r.supported)
+        .filter_map(|r| registry::lookup(&r.model).map(|c| (r, c)))
+        .collect();
+    records.sort_by_key(|(_, c)| registry::stage(c));
+    for (rec, ctor) in records {
+        b.add(rec, ctor, pf, opts)?;
+    }
+    b.check_machines(pf)?;
+    let Builder {
+        devices,
+        machine_of_gen,
+        dependents,
+        n_x,
+        n_y,
+        mut warnings,
+        ..
+    } = b;
+    warnings.extend(devices.iter().flat_map(|d| d.warnings().iter().cloned()));
+
+    let mut ybus = Ybus::new(case)?;
+    let load_y = load_admittances(case, pf);
+    for (k, &(bus, y)) in load_y.iter().enumerate() {
+        if case.loads[k].in_service {
+            ybus.add_diag(bus, y);
+        }
+    }
+    for d in &devices {
+        if let Some((bus, y)) = d.norton_admittance() {
+            ybus.add_diag(bus, y);
+        }
+    }
+    let topology = Topology::new(case);
+    let (branch_on, bus_on) = Topology::case_status(case);
+    let ends = case.branches.iter().map(|br| (br.from, br.to)).collect();
+    let mut dae = GridDae::new(
+        ybus,
+        topology,
+        ends,
+        devices,
+        machine_of_gen,
+        dependents,
+        load_y,
+        n_x,
+        n_y,
+        branch_on,
+        bus_on,
+        GridMeta {
+            base_mva: case.base_mva,
+            bus_number: case.buses.iter().map(|b| b.number).collect(),
+            gen_id: case.generators.iter().map(|g| g.id.clone()).collect(),
+        },
+    );
+    for (k, load) in case.loads.iter().enumerate() {
+        if !load.in_service {
+            dae.set_load_scale(k, 0.0);
+        }
+    }
+    let (x0, y0) = initialise(&mut dae, pf)?;
+    Ok(BuiltModel {
+        dae,
+        x0,
+        y0,
+        warnings,
+    })
+}
+
+impl Builder<'_> {
+    fn place(&self) -> Placement {
+        Placement {
+            x0: self.n_x,
+            y0: self.n_y,
+        }
+    }
+
+    fn push(&mut self, dev: Box<dyn Device>) -> usize {
+        self.n_x += dev.state_names().len();
+        self.n_y += dev.algeb_names().len();
+        self.devices.push(dev);
+        self.dependents.push(Vec::new());
+        self.devices.len() - 1
+    }
+
+    fn add(
+        &mut self,
+        rec: &DyrRecord,
+        ctor: Constructor,
+        pf: &PowerFlowSolution,
+        opts: &DynamicOptions,
+    ) -> Result<(), BuildError> {
+        let Some(g) = rec.generator else {
+            return Err(rec.error("IBUS", "matches no generator in the case").into());
+        };
+        let gen = &self.case.generators[g];
+        let param_err = |e: super::device::ParamError| rec.error(e.field, e.message);
+        match ctor {
+            Constructor::Machine(make) => {
+                if !gen.in_service {
+                    self.warnings.push(format!(
+                        "{}:{}: {} of out-of-service generator at bus {} id {} skipped",
+                        rec.file.display(),
+                        rec.line,
+                        rec.model,
+                        rec.bus,
+                        rec.id
+                    ));
+                    return Ok(());
+                }
+                if self.machine_of_gen[g].is_some() {
+                    return Err(rec
+                        .error("ID", "a second machine model for this generator")
+                        .into());
+                }
+                let mut input = MachineInput::from_case(self.case, g, pf.pg[g], pf.qg[g])
+                    .ok_or_else(|| rec.error("IBUS", "generator index out of range"))?;
+                input.swing = opts.swing;
+                let dev = make(&rec.values, input, self.place()).map_err(param_err)?;
+                let d = self.push(dev);
+                self.machine_of_gen[g] = Some(d);
+            }
+            Constructor::Exciter(make) | Constructor::Governor(make) => {
+                let slot = usize::from(matches!(ctor, Constructor::Governor(_)));
+                let Some(m) = self.machine_of_gen[g] else {
+                    self.warnings.push(format!(
+                        "{}:{}: {} at bus {} id {} skipped: its generator has no in-service machine",
+                        rec.file.display(), rec.line, rec.model, rec.bus, rec.id
+                    ));
+                    return Ok(());
+                };
+                if self.attached[g][slot] {
+                    return Err(rec
+                        .error("ID", "a second controller of this kind for this generator")
+                        .into());
+                }
+                let links = self.links(m)?;
+                let lp = self.second_machine(rec)?;
+                let dev =
+                    make(&rec.values, &links, lp.as_ref(), self.place()).map_err(param_err)?;
+                let d = self.push(dev);
+                self.dependents[m].push(d);
+                if let Some(lp) = lp {
+                    if let Some(m2) = self.machine_of_gen[lp.generator] {
+                        self.dependents[m2].push(d);
+                    }
+                }
+                self.attached[g][slot] = true;
+            }
+        }
+        Ok(())
+    }
+
+    fn links(&self, d: usize) -> Result<MachineLinks, BuildError> {
+        self.devices[d]
+            .machine_links()
+            .ok_or_else(|| BuildError::Invalid("machine without links".into()))
+    }
+
+    /// IEEEG1's optional low-pressure machine (ICONs JBUS, M).
+    fn second_machine(&self, rec: &DyrRecord) -> Result<Option<MachineLinks>, BuildError> {
+        if rec.n_icons < 2 {
+            return Ok(None);
+        }
+        let jbus = rec.icon(0, "JBUS")?;
+        if jbus == 0 {
+            return Ok(None);
+        }
+        let m = rec.icon(1, "M")?;
+        let id = if m == 0 {
+            rec.id.clone()
+        } else {
+            m.to_string()
+        };
+        let g = u32::try_from(jbus)
+            .ok()
+            .and_then(|b| self.case.generator_idx(b, &id))
+            .ok_or_else(|| rec.error("JBUS", format!("no generator {id} at bus {jbus}")))?;
+        let d = self.machine_of_gen[g]
+            .ok_or_else(|| rec.error("JBUS", "the low-pressure generator has no machine model"))?;
+        Ok(Some(self.links(d)?))
+    }
+
+    fn check_machines(&self, _pf: &PowerFlowSolution) -> Result<(), BuildError> {
+        for (g, gen) in self.case.generators.iter().enumerate() {
+            if gen.in_service && self.machine_of_gen[g].is_none() {
+                let bus = self.case.buses[gen.bus].number;
+                return Err(BuildError::Invalid(format!(
+                    "in-service generator at bus {bus} id {} has no machine model in the dynamic data",
+                    gen.id
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Constant-admittance equivalent of each load at its power-flow voltage (consumption
+/// `S = |V|²·Y*`, so `Y = S*/|V|²`), at scale 1.
+fn load_admittances(case: &Case, pf: &PowerFlowSolution) -> Vec<(usize, c64)> {
+    case.loads
+        .iter()
+        .map(|l| {
+            let vm = pf.vm[l.bus].max(1e-3);
+            let (p, q) = (l.p_at(vm), l.q_at(vm));
+            (l.bus, c64::new(p, -q) / (vm * vm))
+        })
+        .collect()
+}
+
+/// Sets bus voltages from the power flow and initialises every device in order.
+fn initialise(
+    dae: &mut GridDae,
+    pf: &PowerFlowSolution,
+) -> Result<(Vec<f64>, Vec<f64>), BuildError> {
+    let mut x = vec![0.0; dae_solver::DaeProblem::n_diff(dae)];
+    let mut y = vec![0.0; dae_solver::DaeProblem::n_alg(dae)];
+    for b in 0..dae.n_bus() {
+        let v = c64::from_polar(pf.vm[b], pf.va[b]);
+        let mut vars = InitVars {
+            x: &mut x,
+            y: &mut y,
+        };
+        vars.set(bus_vr(b), v.re);
+        vars.set(bus_vi(b), v.im);
+    }
+    for dev in dae.devices_mut() {
+        let mut vars = InitVars {
+            x: &mut x,
+            y: &mut y,
+        };
+        dev.init(&mut vars)?;
+    }
+    dae.refresh_limits();
+    Ok((x, y))
+}

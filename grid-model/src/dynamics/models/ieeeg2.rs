@@ -1,0 +1,194 @@
+//! IEEEG2: IEEE Type 2 hydro governor with water hammer (PSS/E), psse-models.md §9;
+//! docs/models/ieeeg2.md.
+//!
+//! ```text
+//! Δω ─▶ K/(1+sT1) ─a─▶ (1+sT2)/(1+sT3) ─y─▶(−)Σ◀─ Po ─▶ clamp[PMIN, PMAX] ─u─▶ (1 − sT4)/(1 + 0.5·sT4) ─▶ Pm
+//! ```
+//! The limiter is static; `Pm` after the water hammer is not limited.
+
+use std::sync::OnceLock;
+
+use super::blocks::{
+    clamp, expect_len, finite, governor_ports, init_error, lag_rate, lead_lag_out, non_negative,
+    StateLayout,
+};
+use crate::dynamics::{
+    Device, InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement, Ports, Var,
+};
+
+/// Slot of the governor lag state `K/(1+sT1)` (present when `T1 > 0`).
+pub const SLOT_A: usize = 0;
+/// Slot of the lead-lag state `(1+sT2)/(1+sT3)` (present when `T3 > 0`).
+pub const SLOT_B: usize = 1;
+/// Slot of the water-hammer state `xw` (present when `T4 > 0`).
+pub const SLOT_W: usize = 2;
+
+static SLOT_NAMES: [&str; 3] = ["xa", "xb", "xw"];
+static NAMES: OnceLock<Vec<Vec<&'static str>>> = OnceLock::new();
+
+/// IEEEG2 parameters (DYR order), pu on MBASE and seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// CON 1 `K` (pu power / pu speed): governor gain.
+    pub k: f64,
+    /// CON 2 `T1` (s): governor compensator lag.
+    pub t1: f64,
+    /// CON 3 `T2` (s): governor compensator lead.
+    pub t2: f64,
+    /// CON 4 `T3` (s): governor time constant.
+    pub t3: f64,
+    /// CON 5 `PMAX` (pu on MBASE): upper gate limit.
+    pub pmax: f64,
+    /// CON 6 `PMIN` (pu on MBASE): lower gate limit.
+    pub pmin: f64,
+    /// CON 7 `T4` (s): water starting time; 0 passes through.
+    pub t4: f64,
+}
+
+impl Params {
+    /// Parses and validates the 7 CONs in PSS/E order.
+    pub fn from_cons(cons: &[f64]) -> Result<Params, ParamError> {
+        expect_len("IEEEG2", cons, 7)?;
+        let p = Params {
+            k: finite("K", cons[0])?,
+            t1: non_negative("T1", cons[1])?,
+            t2: non_negative("T2", cons[2])?,
+            t3: non_negative("T3", cons[3])?,
+            pmax: finite("PMAX", cons[4])?,
+            pmin: finite("PMIN", cons[5])?,
+            t4: non_negative("T4", cons[6])?,
+        };
+        if p.pmin > p.pmax {
+            return Err(ParamError { field: "PMIN", message: "PMIN exceeds PMAX".into() });
+        }
+        if p.t1 == 0.0 && p.t3 == 0.0 && p.t2 != 0.0 {
+            return Err(ParamError {
+                field: "T2",
+                message: "lead T2 without lag T1 or T3 is improper".into(),
+            });
+        }
+        Ok(p)
+    }
+
+    /// `(T1, T3)` as realised: `K(1+sT2)/((1+sT1)(1+sT3))` is symmetric in T1, T3, so when only
+    /// T1 is non-zero it is moved to the lead-lag (which needs the lag).
+    fn lags(&self) -> (f64, f64) {
+        if self.t3 == 0.0 {
+            (0.0, self.t1)
+        } else {
+            (self.t1, self.t3)
+        }
+    }
+}
+
+/// The IEEEG2 governor of one machine. States (present ones): `xa`, `xb`, `xw`.
+#[derive(Debug, Clone)]
+pub struct Ieeeg2 {
+    p: Params,
+    t1: f64,
+    t3: f64,
+    machine: MachineLinks,
+    layout: StateLayout<3>,
+    ports: Ports,
+    po: f64,
+    pm0: f64,
+}
+
+impl Ieeeg2 {
+    /// Builds the governor of `machine`, states at `place.x0..`.
+    pub fn new(params: Params, machine: &MachineLinks, place: Placement) -> Self {
+        let (t1, t3) = params.lags();
+        let layout = StateLayout::new([t1 > 0.0, t3 > 0.0, params.t4 > 0.0]);
+        Ieeeg2 {
+            p: params,
+            t1,
+            t3,
+            machine: *machine,
+            layout,
+            ports: governor_ports(layout.len(), machine, None, place),
+            po: 0.0,
+            pm0: 0.0,
+        }
+    }
+    /// Local state index of a slot, `None` when bypassed.
+    pub fn local_index(&self, slot: usize) -> Option<usize> {
+        self.layout.get(slot)
+    }
+    /// Load reference `Po` (= Pm0 at initialisation).
+    pub fn po(&self) -> f64 {
+        self.po
+    }
+    /// Changes the load reference.
+    pub fn set_po(&mut self, po: f64) {
+        self.po = po;
+    }
+}
+
+impl Device for Ieeeg2 {
+    fn model(&self) -> &'static str {
+        "IEEEG2"
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        self.layout.names(&SLOT_NAMES, &NAMES)
+    }
+    fn ports(&self) -> &Ports {
+        &self.ports
+    }
+    fn limits(&self) -> &[LocalLimit] {
+        &[]
+    }
+
+    fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
+        let p = &self.p;
+        let l = &self.layout;
+        let n = l.len();
+        let a_in = p.k * (inputs[n] - 1.0);
+        let a = match l.get(SLOT_A) {
+            Some(i) => {
+                outputs[i] = lag_rate(a_in, inputs[i], self.t1);
+                inputs[i]
+            }
+            None => a_in,
+        };
+        let y = match l.get(SLOT_B) {
+            Some(i) => {
+                outputs[i] = lag_rate(a, inputs[i], self.t3);
+                lead_lag_out(a, inputs[i], p.t2, self.t3)
+            }
+            None => a,
+        };
+        let u = clamp(self.po - y, p.pmin, p.pmax);
+        // Water hammer (1 − sT4)/(1 + 0.5·sT4): 0.5·T4·dxw/dt = u − xw, Pm = 3·xw − 2·u.
+        let pm = match l.get(SLOT_W) {
+            Some(i) => {
+                outputs[i] = lag_rate(u, inputs[i], 0.5 * p.t4);
+                3.0 * inputs[i] - 2.0 * u
+            }
+            None => u,
+        };
+        outputs[n] = pm - self.pm0;
+    }
+
+    /// psse-models.md §9c: governor states 0, `Po = Pm0`, `xw = Pm0`, `PMIN ≤ Pm0 ≤ PMAX`.
+    fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
+        let m = self.machine;
+        let pm0 = vars.get(m.pm);
+        if !(pm0 >= self.p.pmin && pm0 <= self.p.pmax) {
+            return Err(init_error(
+                "IEEEG2",
+                &m,
+                format!("Pm0 = {pm0} outside [PMIN, PMAX] = [{}, {}]", self.p.pmin, self.p.pmax),
+            ));
+        }
+        self.po = pm0;
+        self.pm0 = pm0;
+        if let Some(&Var::X(x0)) = self.ports.inputs.first() {
+            for slot in 0..3 {
+                if let Some(i) = self.layout.get(slot) {
+                    vars.set(Var::X(x0 + i), if slot == SLOT_W { pm0 } else { 0.0 });
+                }
+            }
+        }
+        Ok(())
+    }
+}

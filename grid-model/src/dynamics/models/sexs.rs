@@ -1,0 +1,214 @@
+//! SEXS: simplified excitation system (PSS/E), psse-models.md §6; docs/models/sexs.md.
+//!
+//! ```text
+//! Vref ─▶Σ─e─▶ (1 + s·TA)/(1 + s·TB) ─y─▶ K/(1 + s·TE) ─▶ Efd ∈ [EMIN, EMAX] (non-windup)
+//!   Ec ──▶(−)
+//! ```
+//! With `TE = 0`, `Efd = clamp(K·y, EMIN, EMAX)` is written directly into the machine's `Efd`
+//! row (no state).
+
+use std::sync::OnceLock;
+
+use super::blocks::{
+    clamp, exciter_ports, expect_len, finite, init_error, lag_rate, lead_lag_out, non_negative,
+    positive, StateLayout,
+};
+use crate::dynamics::{
+    bus_vi, bus_vr, Device, InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement,
+    Ports, Var,
+};
+
+/// Slot of the lead-lag state `xl` (always present, `TB > 0`).
+pub const SLOT_XL: usize = 0;
+/// Slot of the field-voltage state `Efd` (present when `TE > 0`).
+pub const SLOT_EFD: usize = 1;
+
+static SLOT_NAMES: [&str; 2] = ["xl", "efd"];
+static NAMES: OnceLock<Vec<Vec<&'static str>>> = OnceLock::new();
+
+/// SEXS parameters (DYR order), pu on MBASE and seconds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Params {
+    /// CON 1 `TA/TB`: lead-to-lag ratio of the lead-lag.
+    pub ta_tb: f64,
+    /// CON 2 `TB` (s): lead-lag lag time constant, `> 0`.
+    pub tb: f64,
+    /// CON 3 `K` (pu): exciter gain, `> 0`.
+    pub k: f64,
+    /// CON 4 `TE` (s): exciter time constant; 0 makes `Efd = clamp(K·y)`.
+    pub te: f64,
+    /// CON 5 `EMIN` (pu): lower field-voltage limit.
+    pub emin: f64,
+    /// CON 6 `EMAX` (pu): upper field-voltage limit, `≥ EMIN`.
+    pub emax: f64,
+}
+
+impl Params {
+    /// Parses and validates the 6 CONs in PSS/E order.
+    pub fn from_cons(cons: &[f64]) -> Result<Params, ParamError> {
+        expect_len("SEXS", cons, 6)?;
+        let p = Params {
+            ta_tb: non_negative("TA/TB", cons[0])?,
+            tb: positive("TB", cons[1])?,
+            k: positive("K", cons[2])?,
+            te: non_negative("TE", cons[3])?,
+            emin: finite("EMIN", cons[4])?,
+            emax: finite("EMAX", cons[5])?,
+        };
+        if p.emin > p.emax {
+            return Err(ParamError {
+                field: "EMAX",
+                message: format!("EMAX {} below EMIN {}", p.emax, p.emin),
+            });
+        }
+        Ok(p)
+    }
+}
+
+/// The SEXS exciter of one machine. States: `xl`, then `efd` when `TE > 0`.
+#[derive(Debug, Clone)]
+pub struct Sexs {
+    p: Params,
+    machine: MachineLinks,
+    layout: StateLayout<2>,
+    ports: Ports,
+    limits: Vec<LocalLimit>,
+    vref: f64,
+    efd0: f64,
+}
+
+impl Sexs {
+    /// Builds the exciter of `machine`, states at `place.x0..`.
+    pub fn new(params: Params, machine: &MachineLinks, place: Placement) -> Self {
+        let layout = StateLayout::new([true, params.te > 0.0]);
+        let limits = layout
+            .get(SLOT_EFD)
+            .map(|state| LocalLimit {
+                state,
+                lo: params.emin,
+                hi: params.emax,
+            })
+            .into_iter()
+            .collect();
+        Sexs {
+            p: params,
+            machine: *machine,
+            layout,
+            ports: exciter_ports(layout.len(), machine, place),
+            limits,
+            vref: 0.0,
+            efd0: 0.0,
+        }
+    }
+    /// Local state index of a slot, `None` when bypassed.
+    pub fn local_index(&self, slot: usize) -> Option<usize> {
+        self.layout.get(slot)
+    }
+    /// Voltage reference (set by initialisation).
+    pub fn vref(&self) -> f64 {
+        self.vref
+    }
+    /// Changes the voltage reference.
+    pub fn set_vref(&mut self, vref: f64) {
+        self.vref = vref;
+    }
+}
+
+impl Device for Sexs {
+    fn model(&self) -> &'static str {
+        "SEXS"
+    }
+    fn state_names(&self) -> &'static [&'static str] {
+        self.layout.names(&SLOT_NAMES, &NAMES)
+    }
+    fn ports(&self) -> &Ports {
+        &self.ports
+    }
+    fn limits(&self) -> &[LocalLimit] {
+        &self.limits
+    }
+
+    fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
+        let p = &self.p;
+        let n = self.layout.len();
+        let e = self.vref - inputs[n].hypot(inputs[n + 1]);
+        let xl = inputs[0];
+        let y = lead_lag_out(e, xl, p.ta_tb * p.tb, p.tb);
+        outputs[0] = lag_rate(e, xl, p.tb);
+        let efd = match self.layout.get(SLOT_EFD) {
+            Some(i) => {
+                outputs[i] = lag_rate(p.k * y, inputs[i], p.te);
+                inputs[i]
+            }
+            None => clamp(p.k * y, p.emin, p.emax),
+        };
+        outputs[n] = efd - self.efd0;
+    }
+
+    fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
+        let p = &self.p;
+        let n = self.layout.len();
+        let n_in = n + 2;
+        jac[..(n + 1) * n_in].fill(0.0);
+        let (vr, vi) = (inputs[n], inputs[n + 1]);
+        let ec = vr.hypot(vi);
+        // ∂e/∂(Vr, Vi) = −(Vr, Vi)/Ec; y = (1 − r)·xl + r·e with r = TA/TB.
+        let de = if ec > 0.0 {
+            [-vr / ec, -vi / ec]
+        } else {
+            [0.0, 0.0]
+        };
+        let r = p.ta_tb;
+        let mut row = |out: usize, d_xl: f64, d_e: f64| {
+            jac[out * n_in] += d_xl;
+            jac[out * n_in + n] += d_e * de[0];
+            jac[out * n_in + n + 1] += d_e * de[1];
+        };
+        row(0, -1.0 / p.tb, 1.0 / p.tb);
+        match self.layout.get(SLOT_EFD) {
+            Some(i) => {
+                row(i, p.k * (1.0 - r) / p.te, p.k * r / p.te);
+                jac[i * n_in + i] = -1.0 / p.te;
+                jac[n * n_in + i] = 1.0;
+            }
+            None => {
+                let v = p.k
+                    * lead_lag_out(
+                        vr.hypot(vi) * 0.0 + self.vref - ec,
+                        inputs[0],
+                        r * p.tb,
+                        p.tb,
+                    );
+                if v > p.emin && v < p.emax {
+                    row(n, p.k * (1.0 - r), p.k * r);
+                }
+            }
+        }
+    }
+
+    /// psse-models.md §6c: `xl = Efd0/K`, `Vref = Ec0 + Efd0/K`, `Efd = Efd0`.
+    fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
+        let m = self.machine;
+        let efd0 = vars.get(m.efd);
+        let ec0 = vars.get(bus_vr(m.bus)).hypot(vars.get(bus_vi(m.bus)));
+        if !(efd0 >= self.p.emin && efd0 <= self.p.emax) || !ec0.is_finite() {
+            return Err(init_error(
+                "SEXS",
+                &m,
+                format!(
+                    "Efd0 = {efd0} outside [EMIN, EMAX] = [{}, {}]",
+                    self.p.emin, self.p.emax
+                ),
+            ));
+        }
+        self.efd0 = efd0;
+        self.vref = ec0 + efd0 / self.p.k;
+        if let Some(Var::X(x0)) = self.ports.inputs.first().copied() {
+            vars.set(Var::X(x0), efd0 / self.p.k);
+            if let Some(i) = self.layout.get(SLOT_EFD) {
+                vars.set(Var::X(x0 + i), efd0);
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,297 @@
+//! The time-domain simulation: the grid DAE, its integrator, the integration state and
+//! the pending disturbances. Events are applied at exact times (the integrator never steps
+//! across one), followed by a re-initialisation of the algebraic variables.
+
+use dae_solver::{DaeError, DaeState, Integrator, Options, Stats};
+use faer::c64;
+
+use super::event::{Action, ActionKind};
+use super::grid::{GridDae, NetworkStatus};
+use super::trajectory::Trajectory;
+
+/// Simulation settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOptions {
+    /// Integration step, s. Default 1/120 s (PSS/E's usual half cycle).
+    pub h: f64,
+    /// Integrator settings.
+    pub solver: Options,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            h: 1.0 / 120.0,
+            solver: Options::default(),
+        }
+    }
+}
+
+/// Why a run stopped before its end time.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimError {
+    /// The numerical solution failed: the system collapsed (or the step is too coarse).
+    #[error("simulation stopped at t = {t:.4} s: {cause}")]
+    Collapse {
+        /// Last time reached, s.
+        t: f64,
+        /// The solver's error.
+        cause: DaeError,
+    },
+    /// Invalid settings.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// One output column.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Column {
+    /// A global variable times a scale.
+    Var(super::device::Var, f64),
+    /// A bus voltage magnitude.
+    BusVm(usize),
+}
+
+/// A snapshot from which a run can be resumed or branched: network status plus the
+/// integration state. Small and `Clone`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    /// Network and device status.
+    pub status: NetworkStatus,
+    /// Integration state.
+    pub state: DaeState,
+    /// Pending actions.
+    pub pending: Vec<Action>,
+}
+
+/// A running simulation.
+pub struct Simulation {
+    dae: GridDae,
+    integ: Integrator,
+    state: DaeState,
+    pending: Vec<Action>,
+    opts: SimOptions,
+}
+
+impl Simulation {
+    /// Starts a simulation at `t0` from the initial point of a built model.
+    pub fn new(
+        dae: GridDae,
+        x0: Vec<f64>,
+        y0: Vec<f64>,
+        t0: f64,
+        opts: SimOptions,
+    ) -> Result<Self, SimError> {
+        if !(opts.h.is_finite() && opts.h > 0.0) {
+            return Err(SimError::Invalid(format!("step {} must be > 0", opts.h)));
+        }
+        let integ = Integrator::new(&dae, opts.solver.clone())
+            .map_err(|cause| SimError::Collapse { t: t0, cause })?;
+        let mut sim = Simulation {
+            dae,
+            integ,
+            state: DaeState::new(t0, x0, y0),
+            pending: Vec::new(),
+            opts,
+        };
+        sim.reinitialize()?;
+        Ok(sim)
+    }
+
+    fn reinitialize(&mut self) -> Result<(), SimError> {
+        let t = self.state.t;
+        self.integ
+            .reinitialize(&self.dae, &mut self.state)
+            .map(|_| ())
+            .map_err(|cause| SimError::Collapse { t, cause })
+    }
+
+    /// Current time, s.
+    pub fn t(&self) -> f64 {
+        self.state.t
+    }
+
+    /// The grid DAE.
+    pub fn dae(&self) -> &GridDae {
+        &self.dae
+    }
+
+    /// The integration state.
+    pub fn state(&self) -> &DaeState {
+        &self.state
+    }
+
+    /// Work counters of the integrator.
+    pub fn stats(&self) -> Stats {
+        self.integ.stats()
+    }
+
+    /// Schedules actions (kept sorted by time; equal times keep their order).
+    pub fn schedule(&mut self, actions: impl IntoIterator<Item = Action>) {
+        self.pending.extend(actions);
+        self.pending.sort_by(|a, b| a.t.total_cmp(&b.t));
+    }
+
+    /// Applies actions now and re-initialises the algebraic variables.
+    pub fn apply_now(&mut self, kinds: &[ActionKind]) -> Result<(), SimError> {
+        for k in kinds {
+            self.apply_kind(k);
+        }
+        self.integ.invalidate_jacobian();
+        self.reinitialize()
+    }
+
+    fn apply_kind(&mut self, kind: &ActionKind) {
+        match *kind {
+            ActionKind::FaultOn { bus, r, x } => {
+                self.dae.set_fault(bus, Some(c64::new(r, x).inv()))
+            }
+            ActionKind::FaultOff { bus } => self.dae.set_fault(bus, None),
+            ActionKind::Branch { branch, in_service } => {
+                self.dae.set_branch(branch, in_service);
+            }
+            ActionKind::GenTrip { generator } => {
+                if let Some(d) = self.dae.machine_of_generator(generator) {
+                    self.dae.trip_device(d);
+                }
+            }
+            ActionKind::LoadScale { load, scale } => self.dae.set_load_scale(load, scale),
+            ActionKind::BusDisconnect { bus } => self.dae.disconnect_bus(bus),
+        }
+    }
+
+    /// Runs to `t_end`, applying scheduled actions at their times. `observer` is called
+    /// after every step and, at an event instant, both before and after the event; it
+    /// returns `false` to stop. Returns whether the run reached `t_end`.
+    pub fn run_until<F>(&mut self, t_end: f64, mut observer: F) -> Result<bool, SimError>
+    where
+        F: FnMut(&Simulation) -> bool,
+    {
+        let h = self.opts.h;
+        loop {
+            let next = self.pending.first().map(|a| a.t).filter(|&t| t <= t_end);
+            let stop = next.unwrap_or(t_end);
+            while self.state.t < stop - 1e-9 * h {
+                let t_next = self.state.t + h;
+                let t_next = if stop - t_next < 0.1 * h { stop } else { t_next };
+                let t0 = self.state.t;
+                self.integ
+                    .advance_to(&self.dae, &mut self.state, t_next, h)
+                    .map_err(|cause| SimError::Collapse { t: t0, cause })?;
+                if !observer(self) {
+                    return Ok(false);
+                }
+            }
+            let Some(t_ev) = next else { return Ok(true) };
+            let now: Vec<Action> = self
+                .pending
+                .iter()
+                .take_while(|a| a.t <= t_ev)
+                .cloned()
+                .collect();
+            self.pending.drain(..now.len());
+            self.state.t = t_ev;
+            let kinds: Vec<ActionKind> = now.into_iter().map(|a| a.kind).collect();
+            self.apply_now(&kinds)?;
+            if !observer(self) {
+                return Ok(false);
+            }
+        }
+    }
+
+    /// Runs to `t_end` recording `columns` (see [`Simulation::trajectory_columns`]) at every
+    /// step and event instant.
+    pub fn run_recording(&mut self, t_end: f64, traj: &mut Trajectory) -> Result<(), SimError> {
+        let cols = self.trajectory_columns();
+        if traj.names.is_empty() {
+            traj.names = cols.iter().map(|(n, _)| n.clone()).collect();
+        }
+        let mut row = vec![0.0; cols.len()];
+        self.sample(&cols, &mut row);
+        traj.push(self.t(), &row);
+        self.run_until(t_end, |sim| {
+            sim.sample(&cols, &mut row);
+            traj.push(sim.t(), &row);
+            true
+        })
+        .map(|_| ())
+    }
+
+    /// Takes a snapshot.
+    pub fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            status: self.dae.status().clone(),
+            state: self.state.clone(),
+            pending: self.pending.clone(),
+        }
+    }
+
+    /// Restores a snapshot taken from this simulation (or a clone of it). The Jacobian is
+    /// refreshed so the continuation does not depend on what ran in between.
+    pub fn restore(&mut self, snap: &Snapshot) {
+        self.dae.restore_status(&snap.status);
+        self.state.clone_from(&snap.state);
+        self.pending.clone_from(&snap.pending);
+        self.integ.invalidate_jacobian();
+    }
+
+    /// The standard output columns: per machine `delta_<bus>`, `omega_<bus>`, `efd_<bus>`,
+    /// `pm_<bus>` (suffix `_<id>` when the machine ID is not 1; pm on the system base), then
+    /// `V_<bus>` per bus.
+    pub fn trajectory_columns(&self) -> Vec<(String, Column)> {
+        let meta = self.dae.meta();
+        let mut machines = Vec::new();
+        for dev in self.dae.devices() {
+            if let Some(m) = dev.machine_links() {
+                let id = meta.gen_id[m.generator].trim();
+                let suffix = if id == "1" {
+                    m.bus_number.to_string()
+                } else {
+                    format!("{}_{id}", m.bus_number)
+                };
+                machines.push((suffix, m));
+            }
+        }
+        let mut cols = Vec::new();
+        for (quantity, pick) in [("delta", 0), ("omega", 1), ("efd", 2), ("pm", 3)] {
+            for (suffix, m) in &machines {
+                let (var, scale) = match pick {
+                    0 => (m.delta, 1.0),
+                    1 => (m.omega, 1.0),
+                    2 => (m.efd, 1.0),
+                    _ => (m.pm, m.mbase / meta.base_mva),
+                };
+                cols.push((format!("{quantity}_{suffix}"), Column::Var(var, scale)));
+            }
+        }
+        for (b, n) in meta.bus_number.iter().enumerate() {
+            cols.push((format!("V_{n}"), Column::BusVm(b)));
+        }
+        cols
+    }
+
+    /// Evaluates `cols` at the current state into `row`.
+    pub fn sample(&self, cols: &[(String, Column)], row: &mut [f64]) {
+        for ((_, c), r) in cols.iter().zip(row.iter_mut()) {
+            *r = match *c {
+                Column::Var(v, scale) => self.var(v) * scale,
+                Column::BusVm(b) => self.bus_vm(b),
+            };
+        }
+    }
+
+    /// Voltage magnitude of bus index `b`, pu.
+    pub fn bus_vm(&self, b: usize) -> f64 {
+        let y = &self.state.y;
+        y[2 * b].hypot(y[2 * b + 1])
+    }
+
+    /// Value of a global variable.
+    pub fn var(&self, v: super::device::Var) -> f64 {
+        match v {
+            super::device::Var::X(i) => self.state.x[i],
+            super::device::Var::Y(i) => self.state.y[i],
+        }
+    }
+}

@@ -1,0 +1,547 @@
+//! Newton–Raphson AC power flow in polar coordinates (MATPOWER's `newtonpf` formulation).
+//!
+//! Unknowns: the angle of every PV and PQ bus and the magnitude of every PQ bus;
+//! equations: the active mismatch at PV/PQ buses and the reactive mismatch at PQ buses.
+//! The sparse Jacobian has a fixed pattern per set of bus roles: it is ordered and
+//! factored symbolically once (faer LU), then restamped in place and refactored
+//! numerically each iteration, without allocation.
+
+use faer::c64;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::mat::MatMut;
+use faer::sparse::linalg::lu::{self as splu, LuSymbolicParams, NumericLu, SymbolicLu};
+use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::{Conj, Par};
+
+use super::roles::{BusData, BusRole};
+use super::solution::PowerFlowSolution;
+use crate::case::Case;
+use crate::error::GridError;
+use crate::network::{BranchFlow, Topology, Ybus};
+
+const NONE: usize = usize::MAX;
+
+/// Options of the Newton power flow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PfOptions {
+    /// Convergence when the largest |P| or |Q| mismatch is below this, pu. Default 1e-8.
+    pub tolerance: f64,
+    /// Newton iterations per solve (per Q-limit round). Default 20 (MATPOWER uses 10).
+    pub max_iterations: usize,
+    /// Start from Vm = 1, Va = the island slack's angle (default false: start from the
+    /// case's Vm/Va, with PV and slack magnitudes set to the machines' VG, as MATPOWER does).
+    pub flat_start: bool,
+    /// Switch PV buses to PQ at their reactive limits and re-solve, like MATPOWER's
+    /// `pf.enforce_q_lims = 1` (all violations at once per round). Default false.
+    pub enforce_q_limits: bool,
+    /// Factorisation kind for the Jacobian. Default: forced simplicial (fastest on grids).
+    pub supernodal: bool,
+}
+
+impl Default for PfOptions {
+    fn default() -> Self {
+        PfOptions {
+            tolerance: 1e-8,
+            max_iterations: 20,
+            flat_start: false,
+            enforce_q_limits: false,
+            supernodal: false,
+        }
+    }
+}
+
+/// A reactive-limit violation tolerance, pu (MATPOWER uses 5e-6 MVAr on a 100 MVA base).
+const Q_VIOLATION: f64 = 1e-7;
+
+/// Power-flow result with the details the solution type does not carry.
+#[derive(Debug, Clone)]
+pub struct PfReport {
+    /// The operating point.
+    pub solution: PowerFlowSolution,
+    /// Role each bus had in the final solve (PV buses switched at a limit are `Pq`).
+    pub roles: Vec<BusRole>,
+    /// Bus indices switched from PV to PQ at a reactive limit.
+    pub q_limited: Vec<usize>,
+    /// Bus indices de-energised (out of service, or in an island without generation).
+    pub deenergised: Vec<usize>,
+}
+
+/// Solves the AC power flow of `case`.
+pub fn solve_ac(case: &Case, opts: &PfOptions) -> Result<PowerFlowSolution, GridError> {
+    solve_ac_report(case, opts).map(|r| r.solution)
+}
+
+/// Solves the AC power flow of `case` and reports bus roles and de-energised buses.
+pub fn solve_ac_report(case: &Case, opts: &PfOptions) -> Result<PfReport, GridError> {
+    let ybus = Ybus::new(case)?;
+    let topo = Topology::new(case);
+    solve_ac_with(case, &ybus, &topo, opts)
+}
+
+/// Solves the AC power flow with a prebuilt (possibly switched) Ybus and topology.
+/// Branch in-service status is taken from `ybus`.
+pub fn solve_ac_with(
+    case: &Case,
+    ybus: &Ybus,
+    topo: &Topology,
+    opts: &PfOptions,
+) -> Result<PfReport, GridError> {
+    if case.buses.is_empty() {
+        return Err(GridError::InvalidCase("no buses".into()));
+    }
+    let mut data = BusData::new(case, ybus, topo);
+    let n = case.buses.len();
+    let (mut vm, mut va) = initial_voltage(case, &data, opts.flat_start);
+    let mut iterations = 0;
+    let mut q_limited = Vec::new();
+    // Reactive output fixed at a limit for buses switched to PQ.
+    let mut q_fixed: Vec<Option<f64>> = vec![None; n];
+    let mut solver = NewtonSolver::new(ybus, &data.role, opts.supernodal)?;
+    let mismatch = loop {
+        let out = solver.run(
+            ybus,
+            &data,
+            &q_fixed,
+            &mut vm,
+            &mut va,
+            opts,
+            &mut iterations,
+        );
+        let max_mis = out?;
+        if !opts.enforce_q_limits {
+            break max_mis;
+        }
+        let switched = check_q_limits(ybus, &mut data, &mut q_fixed, &vm, &va);
+        if switched.is_empty() {
+            break max_mis;
+        }
+        q_limited.extend(switched);
+        solver = NewtonSolver::new(ybus, &data.role, opts.supernodal)?;
+    };
+    let solution = finish(case, ybus, &data, &vm, &va, iterations, mismatch);
+    let deenergised = (0..n).filter(|&b| data.role[b] == BusRole::Off).collect();
+    q_limited.sort_unstable();
+    Ok(PfReport {
+        solution,
+        roles: data.role,
+        q_limited,
+        deenergised,
+    })
+}
+
+fn initial_voltage(case: &Case, data: &BusData, flat: bool) -> (Vec<f64>, Vec<f64>) {
+    let n = case.buses.len();
+    let mut vm = vec![0.0; n];
+    let mut va = vec![0.0; n];
+    let slack_angle = case
+        .buses
+        .iter()
+        .zip(&data.role)
+        .find(|(_, r)| **r == BusRole::Slack)
+        .map_or(0.0, |(b, _)| b.va_deg.to_radians());
+    for (b, bus) in case.buses.iter().enumerate() {
+        let role = data.role[b];
+        if role == BusRole::Off {
+            continue;
+        }
+        if flat && role != BusRole::Slack {
+            vm[b] = 1.0;
+            va[b] = slack_angle;
+        } else {
+            vm[b] = bus.vm;
+            va[b] = bus.va_deg.to_radians();
+        }
+        if matches!(role, BusRole::Slack | BusRole::Pv) {
+            vm[b] = data.vset[b];
+        }
+    }
+    (vm, va)
+}
+
+/// Switches PV buses whose machines' reactive output is outside their summed limits to PQ
+/// (output fixed at the limit). Returns the switched bus indices.
+fn check_q_limits(
+    ybus: &Ybus,
+    data: &mut BusData,
+    q_fixed: &mut [Option<f64>],
+    vm: &[f64],
+    va: &[f64],
+) -> Vec<usize> {
+    let v = polar(vm, va);
+    let i = ybus.mul(&v);
+    let mut switched = Vec::new();
+    for b in 0..v.len() {
+        if data.role[b] != BusRole::Pv {
+            continue;
+        }
+        let qg = (v[b] * i[b].conj()).im + q_demand(&data.sd[b], vm[b]);
+        let (qmin, qmax) = data.qlim[b];
+        let limit = if qg > qmax + Q_VIOLATION {
+            qmax
+        } else if qg < qmin - Q_VIOLATION {
+            qmin
+        } else {
+            continue;
+        };
+        data.role[b] = BusRole::Pq;
+        q_fixed[b] = Some(limit);
+        switched.push(b);
+    }
+    switched
+}
+
+fn polar(vm: &[f64], va: &[f64]) -> Vec<c64> {
+    vm.iter()
+        .zip(va)
+        .map(|(&m, &a)| c64::from_polar(m, a))
+        .collect()
+}
+
+fn p_demand(d: &[f64; 6], vm: f64) -> f64 {
+    d[0] + d[2] * vm + d[4] * vm * vm
+}
+
+fn q_demand(d: &[f64; 6], vm: f64) -> f64 {
+    d[1] + d[3] * vm + d[5] * vm * vm
+}
+
+/// The Newton iteration for one set of bus roles.
+struct NewtonSolver {
+    /// Variable index of each bus's angle and magnitude (`NONE` when fixed).
+    th: Vec<usize>,
+    vv: Vec<usize>,
+    /// Per Ybus value position: Jacobian positions (Pθ, Qθ, PV, QV).
+    map: Vec<[usize; 4]>,
+    jac: SparseColMat<usize, f64>,
+    sym: SymbolicLu<usize>,
+    num: NumericLu<usize, f64>,
+    fmem: MemBuffer,
+    smem: MemBuffer,
+    f: Vec<f64>,
+    v: Vec<c64>,
+    i: Vec<c64>,
+}
+
+fn singular(context: &str) -> GridError {
+    GridError::Singular {
+        context: context.into(),
+    }
+}
+
+impl NewtonSolver {
+    fn new(ybus: &Ybus, role: &[BusRole], supernodal: bool) -> Result<Self, GridError> {
+        let n = role.len();
+        let (mut th, mut vv) = (vec![NONE; n], vec![NONE; n]);
+        let mut nvar = 0;
+        for b in 0..n {
+            if matches!(role[b], BusRole::Pv | BusRole::Pq) {
+                th[b] = nvar;
+                nvar += 1;
+            }
+            if role[b] == BusRole::Pq {
+                vv[b] = nvar;
+                nvar += 1;
+            }
+        }
+        let (ysym, _) = ybus.matrix().parts();
+        let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
+        // Columns of J in variable order: (row, ybus position, which) triples.
+        let mut col_ptr = vec![0usize; nvar + 1];
+        let mut row_idx = Vec::new();
+        let mut entries: Vec<(usize, usize, usize)> = Vec::new();
+        let mut map = vec![[NONE; 4]; yri.len()];
+        for j in 0..n {
+            for (var, kind) in [(th[j], 0usize), (vv[j], 2usize)] {
+                if var == NONE {
+                    continue;
+                }
+                entries.clear();
+                for p in ycp[j]..ycp[j + 1] {
+                    let i = yri[p];
+                    if th[i] != NONE {
+                        entries.push((th[i], p, kind));
+                    }
+                    if vv[i] != NONE {
+                        entries.push((vv[i], p, kind + 1));
+                    }
+                }
+                entries.sort_unstable();
+                for &(r, p, which) in &entries {
+                    map[p][which] = row_idx.len();
+                    row_idx.push(r);
+                }
+                col_ptr[var + 1] = row_idx.len();
+            }
+        }
+        let nnz = row_idx.len();
+        let pattern = SymbolicSparseColMat::new_checked(nvar, nvar, col_ptr, None, row_idx);
+        let jac = SparseColMat::new(pattern, vec![0.0; nnz]);
+        let threshold = if supernodal {
+            SupernodalThreshold::FORCE_SUPERNODAL
+        } else {
+            SupernodalThreshold::FORCE_SIMPLICIAL
+        };
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let sym = splu::factorize_symbolic_lu(jac.symbolic(), params)
+            .map_err(|_| singular("power-flow Jacobian (symbolic)"))?;
+        let fmem =
+            MemBuffer::new(sym.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
+        let smem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(1, Par::Seq));
+        Ok(NewtonSolver {
+            th,
+            vv,
+            map,
+            jac,
+            sym,
+            num: NumericLu::new(),
+            fmem,
+            smem,
+            f: vec![0.0; nvar],
+            v: vec![c64::new(0.0, 0.0); n],
+            i: vec![c64::new(0.0, 0.0); n],
+        })
+    }
+
+    /// Fills `self.f` with the mismatch at (vm, va); returns (max |F|, bus of the max).
+    fn mismatch(
+        &mut self,
+        ybus: &Ybus,
+        data: &BusData,
+        q_fixed: &[Option<f64>],
+        vm: &[f64],
+        va: &[f64],
+    ) -> (f64, usize) {
+        for (b, v) in self.v.iter_mut().enumerate() {
+            *v = c64::from_polar(vm[b], va[b]);
+        }
+        ybus.mul_into(&self.v, &mut self.i);
+        let (mut worst, mut at) = (0.0f64, 0);
+        for b in 0..self.v.len() {
+            if self.th[b] == NONE {
+                continue;
+            }
+            let s = self.v[b] * self.i[b].conj();
+            let d = &data.sd[b];
+            let qg = q_fixed[b].unwrap_or(data.sg[b].1);
+            let fp = s.re - data.sg[b].0 + p_demand(d, vm[b]);
+            self.f[self.th[b]] = fp;
+            let mut m = fp.abs();
+            if self.vv[b] != NONE {
+                let fq = s.im - qg + q_demand(d, vm[b]);
+                self.f[self.vv[b]] = fq;
+                m = m.max(fq.abs());
+            }
+            if !(m <= worst) {
+                // Also catches NaN, which then stays the worst.
+                worst = m;
+                at = b;
+                if m.is_nan() {
+                    return (f64::NAN, b);
+                }
+            }
+        }
+        (worst, at)
+    }
+
+    /// Restamps the Jacobian at the voltages left in `self.v` / `self.i` by `mismatch`.
+    fn stamp(&mut self, ybus: &Ybus, data: &BusData, vm: &[f64]) {
+        let (ysym, yval) = ybus.matrix().parts();
+        let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
+        let jv = self.jac.val_mut();
+        let jj = c64::new(0.0, 1.0);
+        for j in 0..self.v.len() {
+            if self.th[j] == NONE {
+                continue;
+            }
+            let vj = self.v[j];
+            let ej = if vm[j] != 0.0 {
+                vj / vm[j]
+            } else {
+                c64::new(1.0, 0.0)
+            };
+            for p in ycp[j]..ycp[j + 1] {
+                let [pt, qt, pv, qv] = self.map[p];
+                let i = yri[p];
+                let vi = self.v[i];
+                let ds_dth = -jj * vi * (yval[p] * vj).conj();
+                let ds_dvm = vi * (yval[p] * ej).conj();
+                if pt != NONE {
+                    jv[pt] = ds_dth.re;
+                }
+                if qt != NONE {
+                    jv[qt] = ds_dth.im;
+                }
+                if pv != NONE {
+                    jv[pv] = ds_dvm.re;
+                }
+                if qv != NONE {
+                    jv[qv] = ds_dvm.im;
+                }
+            }
+            // Diagonal terms: current injection and voltage-dependent load.
+            let p = ybus.diag_slot(j);
+            let [pt, qt, pv, qv] = self.map[p];
+            let (vi, ii) = (self.v[j], self.i[j]);
+            let d_th = jj * vi * ii.conj();
+            let d = &data.sd[j];
+            let d_vm =
+                ii.conj() * ej + c64::new(d[2] + 2.0 * d[4] * vm[j], d[3] + 2.0 * d[5] * vm[j]);
+            jv[pt] += d_th.re;
+            if qt != NONE {
+                jv[qt] += d_th.im;
+            }
+            if pv != NONE {
+                jv[pv] += d_vm.re;
+                jv[qv] += d_vm.im;
+            }
+        }
+    }
+
+    /// Newton iterations from (vm, va); returns the final max mismatch.
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        &mut self,
+        ybus: &Ybus,
+        data: &BusData,
+        q_fixed: &[Option<f64>],
+        vm: &mut [f64],
+        va: &mut [f64],
+        opts: &PfOptions,
+        iterations: &mut usize,
+    ) -> Result<f64, GridError> {
+        let mut it = 0;
+        loop {
+            let (worst, at) = self.mismatch(ybus, data, q_fixed, vm, va);
+            if worst <= opts.tolerance {
+                return Ok(worst);
+            }
+            if it >= opts.max_iterations || worst.is_nan() {
+                return Err(GridError::PowerFlowDiverged {
+                    iterations: *iterations,
+                    max_mismatch: worst,
+                    worst_bus: data_bus_number(ybus, at, data),
+                });
+            }
+            self.stamp(ybus, data, vm);
+            self.sym
+                .factorize_numeric_lu(
+                    &mut self.num,
+                    self.jac.as_ref(),
+                    Par::Seq,
+                    MemStack::new(&mut self.fmem),
+                    Default::default(),
+                )
+                .map_err(|_| singular("power-flow Jacobian"))?;
+            let lu = splu::LuRef::new_unchecked(&self.sym, &self.num);
+            let nvar = self.f.len();
+            let rhs = MatMut::from_column_major_slice_mut(&mut self.f, nvar, 1);
+            lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.smem));
+            if self.f.iter().any(|x| !x.is_finite()) {
+                return Err(singular("power-flow Jacobian"));
+            }
+            for b in 0..vm.len() {
+                if self.th[b] != NONE {
+                    va[b] -= self.f[self.th[b]];
+                }
+                if self.vv[b] != NONE {
+                    vm[b] -= self.f[self.vv[b]];
+                }
+            }
+            it += 1;
+            *iterations += 1;
+        }
+    }
+}
+
+/// External number of bus index `b` (the solver only holds indices).
+fn data_bus_number(_ybus: &Ybus, b: usize, data: &BusData) -> u32 {
+    data.number.get(b).copied().unwrap_or(0)
+}
+
+/// Builds the solution: voltages, and machine outputs by MATPOWER's `pfsoln` rules.
+fn finish(
+    case: &Case,
+    ybus: &Ybus,
+    data: &BusData,
+    vm: &[f64],
+    va: &[f64],
+    iterations: usize,
+    max_mismatch: f64,
+) -> PowerFlowSolution {
+    let n = case.buses.len();
+    let v = polar(vm, va);
+    let i = ybus.mul(&v);
+    // Generation needed at each bus: injection plus demand.
+    let sgen: Vec<(f64, f64)> = (0..n)
+        .map(|b| {
+            let s = v[b] * i[b].conj();
+            (
+                s.re + p_demand(&data.sd[b], vm[b]),
+                s.im + q_demand(&data.sd[b], vm[b]),
+            )
+        })
+        .collect();
+    let ng = case.generators.len();
+    let mut pg = vec![0.0; ng];
+    let mut qg = vec![0.0; ng];
+    let mut count = vec![0usize; n];
+    let mut first = vec![NONE; n];
+    let mut p_others = vec![0.0; n];
+    for (g, gen) in case.generators.iter().enumerate() {
+        if !data.gen_on[g] || data.role[gen.bus] == BusRole::Off {
+            continue;
+        }
+        let b = gen.bus;
+        count[b] += 1;
+        pg[g] = gen.pg;
+        if first[b] == NONE {
+            first[b] = g;
+        } else {
+            p_others[b] += gen.pg;
+        }
+    }
+    for (g, gen) in case.generators.iter().enumerate() {
+        if count.get(gen.bus).copied().unwrap_or(0) == 0 || !data.gen_on[g] {
+            continue;
+        }
+        let b = gen.bus;
+        if data.role[b] == BusRole::Slack && first[b] == g {
+            pg[g] = sgen[b].0 - p_others[b];
+        }
+        let (qmin_t, qmax_t) = data.qlim[b];
+        let range = qmax_t - qmin_t;
+        qg[g] = if range.is_finite() && range > 1e-12 && (gen.qmax - gen.qmin).is_finite() {
+            gen.qmin + (sgen[b].1 - qmin_t) / range * (gen.qmax - gen.qmin)
+        } else {
+            sgen[b].1 / count[b] as f64
+        };
+    }
+    PowerFlowSolution {
+        converged: true,
+        iterations,
+        max_mismatch_pu: max_mismatch,
+        vm: vm.to_vec(),
+        va: va.to_vec(),
+        pg,
+        qg,
+    }
+}
+
+/// Branch flows at a solved operating point (uses the case's branch status).
+pub fn solution_branch_flows(
+    case: &Case,
+    sol: &PowerFlowSolution,
+) -> Result<Vec<BranchFlow>, GridError> {
+    let ybus = Ybus::new(case)?;
+    if sol.vm.len() != case.buses.len() || sol.va.len() != case.buses.len() {
+        return Err(GridError::InvalidCase(
+            "solution does not match the case's bus count".into(),
+        ));
+    }
+    let v = polar(&sol.vm, &sol.va);
+    Ok(crate::network::branch_flows(&ybus, &v))
+}
