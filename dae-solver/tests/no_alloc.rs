@@ -34,7 +34,14 @@ fn stepping_does_not_allocate() {
     for policy in [NewtonPolicy::Honest, NewtonPolicy::VeryDishonest] {
         let mut p = GridDae::new(40, 4);
         let mut s = p.equilibrium_guess();
-        let mut integ = Integrator::new(&p, Options { policy, ..Options::default() }).unwrap();
+        let mut integ = Integrator::new(
+            &p,
+            Options {
+                policy,
+                ..Options::default()
+            },
+        )
+        .unwrap();
         integ.reinitialize(&p, &mut s).unwrap();
         p.balance_pm(&s);
         GridDae::kick(&mut s, 0.01);
@@ -46,12 +53,21 @@ fn stepping_does_not_allocate() {
         integ.reinitialize(&p, &mut s).unwrap();
         integ.advance_to(&p, &mut s, 1.2, 1.0 / 120.0).unwrap();
         let after = ALLOCATIONS.load(Ordering::Relaxed);
-        assert_eq!(after - before, 0, "{policy:?}: allocations on the step path");
+        assert_eq!(
+            after - before,
+            0,
+            "{policy:?}: allocations on the step path"
+        );
     }
     // Limiter engagement and release do not allocate either.
     let mut p = LimitedLag::new(0.5, 2.0, 0.0, 1.0);
     let mut s = DaeState::new(0.0, vec![0.0], vec![0.0]);
+    let start = ALLOCATIONS.load(Ordering::Relaxed);
     let mut integ = Integrator::new(&p, Options::default()).unwrap();
+    assert!(
+        ALLOCATIONS.load(Ordering::Relaxed) > start,
+        "the counter counts"
+    );
     integ.reinitialize(&p, &mut s).unwrap();
     integ.step(&p, &mut s, 1e-3).unwrap();
     let before = ALLOCATIONS.load(Ordering::Relaxed);
@@ -59,6 +75,10 @@ fn stepping_does_not_allocate() {
     p.u0 = 0.5;
     integ.reinitialize(&p, &mut s).unwrap();
     integ.advance_to(&p, &mut s, 1.5, 1e-3).unwrap();
-    assert_eq!(ALLOCATIONS.load(Ordering::Relaxed) - before, 0, "limiter path allocates");
+    assert_eq!(
+        ALLOCATIONS.load(Ordering::Relaxed) - before,
+        0,
+        "limiter path allocates"
+    );
     assert!(s.x[0] < 1.0);
 }

@@ -29,7 +29,16 @@ fn linear_dae() -> impl Strategy<Value = (LinearDae, Vec<f64>)> {
                         };
                     }
                 }
-                (LinearDae { nx, ny, m, e, forcing_slope: 0.0 }, x0)
+                (
+                    LinearDae {
+                        nx,
+                        ny,
+                        m,
+                        e,
+                        forcing_slope: 0.0,
+                    },
+                    x0,
+                )
             })
     })
 }
