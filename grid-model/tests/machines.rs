@@ -164,6 +164,7 @@ fn genrou_init_residual_zero_with_saturation() {
     assert!(m.saturation().is_on());
     let mut b = bench(Box::new(m), &PAPER_30);
     let r = b.own_residual_norm();
+    eprintln!("GENROU paper machine (saturated) init residual {r:.1e}");
     assert!(r <= 1e-10, "residual {r}");
     assert_pf_power(&mut b, &PAPER_30);
     // Saturation raises the field voltage above the unsaturated value for the same point.
@@ -208,8 +209,15 @@ fn genrou_init_reproduces_psse_rotor_angle() {
     let b = bench(Box::new(genrou(&PSSE_102_CONS, &PSSE_102)), &PSSE_102);
     let delta_deg = b.state(genrou::state::DELTA).to_degrees();
     let want = psse_initial_angle_deg();
-    // The RAW voltages carry 4–5 digits, so agreement is to about 1e-3 degree.
-    assert!((delta_deg - want).abs() < 5e-3, "δ0 = {delta_deg}°, PSS/E {want}°");
+    eprintln!(
+        "PSS/E δ0 = {want}°, ours {delta_deg}° (Δ = {:.2e}°)",
+        delta_deg - want
+    );
+    // The RAW angles and the CSV carry 4 decimals, so agree to well under 1e-3 degree.
+    assert!(
+        (delta_deg - want).abs() < 1e-3,
+        "δ0 = {delta_deg}°, PSS/E {want}°"
+    );
 }
 
 #[test]
@@ -225,11 +233,17 @@ fn genrou_smib_pm_step_initial_slope() {
         b.set(pm, b.get(pm) + dpm);
         let slope = b.output(Var::X(PLACE.x0 + genrou::state::OMEGA));
         assert!((slope - dpm / (2.0 * h)).abs() < 1e-12, "dω/dt = {slope}");
-        assert!(b.output(Var::X(PLACE.x0)).abs() < 1e-12, "dδ/dt starts at 0");
+        assert!(
+            b.output(Var::X(PLACE.x0)).abs() < 1e-12,
+            "dδ/dt starts at 0"
+        );
         let (d0, t1) = (b.state(0), 0.01);
         b.run(t1, 1e-4, |_| {});
         let ratio = (b.state(1) - 1.0) / (t1 * dpm / (2.0 * h));
-        assert!(ratio > 0.95 && ratio <= 1.0 + 1e-9, "{swing:?}: ratio {ratio}");
+        assert!(
+            ratio > 0.95 && ratio <= 1.0 + 1e-9,
+            "{swing:?}: ratio {ratio}"
+        );
         assert!(b.state(0) > d0, "δ advances");
     }
 }
@@ -243,7 +257,11 @@ fn genrou_smib_settles_at_higher_angle() {
     let d0 = b.state(0);
     b.run(8.0, 2e-3, |_| {});
     assert!(b.state(0) > d0 + 0.01, "δ grows with Pm");
-    assert!((b.state(1) - 1.0).abs() < 1e-3, "ω returns to 1: {}", b.state(1));
+    assert!(
+        (b.state(1) - 1.0).abs() < 1e-3,
+        "ω returns to 1: {}",
+        b.state(1)
+    );
     let p = terminal_power(&mut b, &PSSE_102).re;
     assert!((p - pm1).abs() < 5e-3, "P = {p}, Pm = {pm1}");
 }
@@ -256,8 +274,21 @@ fn genrou_exact_jacobian_matches_fd() {
         let pm = Var::Y(PLACE.y0 + 1);
         b.set(pm, b.get(pm) + 0.3);
         b.run(0.05, 1e-3, |_| {});
-        assert!(jac_mismatch(&mut b) < 1e-7, "central {}", jac_mismatch(&mut b));
-        assert!(b.jacobian_mismatch() < 1e-5, "forward {}", b.jacobian_mismatch());
+        eprintln!(
+            "GENROU Jacobian mismatch: central {:.1e}, forward {:.1e}",
+            jac_mismatch(&mut b),
+            b.jacobian_mismatch()
+        );
+        assert!(
+            jac_mismatch(&mut b) < 1e-7,
+            "central {}",
+            jac_mismatch(&mut b)
+        );
+        assert!(
+            b.jacobian_mismatch() < 1e-5,
+            "forward {}",
+            b.jacobian_mismatch()
+        );
     }
 }
 
@@ -267,7 +298,11 @@ fn gencls_init_and_network_interface() {
         x_source: 0.3,
         ..PSSE_102
     };
-    let dev = Gencls::new(gencls::Params::from_cons(&[4.0, 1.0]).unwrap(), op.input(), PLACE);
+    let dev = Gencls::new(
+        gencls::Params::from_cons(&[4.0, 1.0]).unwrap(),
+        op.input(),
+        PLACE,
+    );
     let mut b = bench(Box::new(dev), &op);
     assert!(b.own_residual_norm() <= 1e-10);
     assert_pf_power(&mut b, &op);

@@ -5,8 +5,7 @@
 use num_complex::Complex64;
 
 use super::genrou::{
-    dual_jacobian, expect_len, perr, positive, stator, swing, to_dq, MachineInput, QuadSat,
-    Scalar,
+    dual_jacobian, expect_len, perr, positive, stator, swing, to_dq, MachineInput, QuadSat, Scalar,
 };
 use crate::dynamics::device::{
     bus_vi, bus_vr, Device, InitError, InitVars, MachineLinks, ParamError, Placement, Ports, Var,

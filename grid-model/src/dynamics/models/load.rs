@@ -252,6 +252,28 @@ mod tests {
     }
 
     #[test]
+    fn exact_jacobian_matches_central_fd() {
+        let l = load();
+        for (vr, vi) in [(1.02, -0.1), (0.4, 0.3)] {
+            let mut jac = [0.0; 4];
+            l.jacobian(0.0, &[vr, vi], &mut jac);
+            let h = 1e-6;
+            for j in 0..2 {
+                let (mut up, mut dn) = ([vr, vi], [vr, vi]);
+                up[j] += h;
+                dn[j] -= h;
+                let (mut fu, mut fdn) = ([0.0; 2], [0.0; 2]);
+                l.eval(0.0, &up, &mut fu);
+                l.eval(0.0, &dn, &mut fdn);
+                for i in 0..2 {
+                    let fd = (fu[i] - fdn[i]) / (2.0 * h);
+                    assert!((jac[i * 2 + j] - fd).abs() < 1e-7, "({i},{j}) at {vr},{vi}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn conversion_preserves_power_at_v0() {
         let pf = Load {
             bus: 0,
