@@ -257,15 +257,25 @@ fn q_limit_switches_pv_bus_to_pq_at_the_limit() {
     let rep = solve_ac_report(&case, &opts).unwrap();
     let b33 = bus(&case, 33);
     // case39 also binds at 34 (QMAX) and 37 (QMIN), as its header notes.
-    let mut limited: Vec<u32> = rep.q_limited.iter().map(|&b| case.buses[b].number).collect();
+    let mut limited: Vec<u32> = rep
+        .q_limited
+        .iter()
+        .map(|&b| case.buses[b].number)
+        .collect();
     limited.sort_unstable();
     assert_eq!(limited, vec![33, 34, 37]);
     for (gi, gen) in case.generators.iter().enumerate() {
         let q = rep.solution.qg[gi];
         if rep.q_limited.contains(&gen.bus) {
-            assert!((q - gen.qmax).abs() < 1e-8 || (q - gen.qmin).abs() < 1e-8, "gen {gi}: {q}");
+            assert!(
+                (q - gen.qmax).abs() < 1e-8 || (q - gen.qmin).abs() < 1e-8,
+                "gen {gi}: {q}"
+            );
         } else {
-            assert!(q <= gen.qmax + 1e-7 && q >= gen.qmin - 1e-7, "gen {gi}: {q}");
+            assert!(
+                q <= gen.qmax + 1e-7 && q >= gen.qmin - 1e-7,
+                "gen {gi}: {q}"
+            );
         }
     }
     assert_eq!(rep.roles[b33], BusRole::Pq);
