@@ -12,7 +12,9 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
 }
 fn ieee39() -> Case {
     read_raw(&root().join("cases/ieee39/ieee39.raw")).expect("ieee39.raw parses")
@@ -24,9 +26,18 @@ fn close(a: f64, b: f64) -> bool {
 #[test]
 fn ieee39_raw_known_values() {
     let c = ieee39();
-    assert_eq!((c.buses.len(), c.loads.len(), c.generators.len()), (39, 21, 10));
+    assert_eq!(
+        (c.buses.len(), c.loads.len(), c.generators.len()),
+        (39, 21, 10)
+    );
     assert_eq!(c.branches.len(), 46);
-    assert_eq!(c.branches.iter().filter(|b| b.kind == BranchKind::Transformer).count(), 12);
+    assert_eq!(
+        c.branches
+            .iter()
+            .filter(|b| b.kind == BranchKind::Transformer)
+            .count(),
+        12
+    );
     assert_eq!(c.base_mva, 100.0);
     let b31 = c.bus_idx(31).unwrap();
     assert_eq!(c.buses[b31].kind, BusType::Slack);
@@ -57,12 +68,18 @@ fn ieee39_raw_matches_case39_m() {
     }
     let (pr, qr) = raw.total_load();
     let (pm, qm) = m.total_load();
-    assert!(close(pr, pm) && close(qr, qm), "load {pr} {qr} vs {pm} {qm}");
+    assert!(
+        close(pr, pm) && close(qr, qm),
+        "load {pr} {qr} vs {pm} {qm}"
+    );
     for g in &m.generators {
         let n = m.buses[g.bus].number;
         let r = &raw.generators[raw.generator_idx(n, "1").unwrap()];
         assert!(close(r.pg, g.pg) && close(r.vs, g.vs), "gen {n}");
-        assert!(close(r.qmax, g.qmax) && close(r.qmin, g.qmin), "gen {n} Q limits");
+        assert!(
+            close(r.qmax, g.qmax) && close(r.qmin, g.qmin),
+            "gen {n} Q limits"
+        );
     }
     assert_eq!(raw.branches.len(), m.branches.len());
     for b in &m.branches {
@@ -73,8 +90,14 @@ fn ieee39_raw_matches_case39_m() {
             .find(|r| raw.buses[r.from].number == f && raw.buses[r.to].number == t)
             .unwrap_or_else(|| panic!("branch {f}-{t} missing in RAW"));
         let tap = |x: f64| if x == 0.0 { 1.0 } else { x };
-        assert!(close(r.r, b.r) && close(r.x, b.x) && close(r.b, b.b), "branch {f}-{t}");
-        assert!(close(tap(r.tap), tap(b.tap)) && close(r.shift_deg, b.shift_deg), "tap {f}-{t}");
+        assert!(
+            close(r.r, b.r) && close(r.x, b.x) && close(r.b, b.b),
+            "branch {f}-{t}"
+        );
+        assert!(
+            close(tap(r.tap), tap(b.tap)) && close(r.shift_deg, b.shift_deg),
+            "tap {f}-{t}"
+        );
         assert!(close(r.rate_a, b.rate_a), "rating {f}-{t}");
     }
 }
@@ -89,7 +112,13 @@ fn activsg2000_raw() {
     assert_eq!(c.shunts.iter().filter(|s| s.id == "SW").count(), 153);
     assert_eq!(c.areas.len(), 8);
     assert_eq!(c.areas[1].name, "North");
-    assert!(c.warnings.iter().any(|w| w.contains("zone data not modelled: 28 records")), "{:?}", c.warnings);
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.contains("zone data not modelled: 28 records")),
+        "{:?}",
+        c.warnings
+    );
     let (p, _) = c.total_load();
     assert!(p > 600.0 && p < 700.0, "total load {p} pu");
 }
@@ -97,8 +126,14 @@ fn activsg2000_raw() {
 #[test]
 fn ieee39_paper_raw() {
     let c = read_raw(&root().join("cases/ieee39/ieee39_paper.raw")).unwrap();
-    assert_eq!((c.buses.len(), c.generators.len(), c.branches.len()), (39, 10, 46));
-    assert!(c.generators.iter().all(|g| g.mbase == 100.0 && close(g.x_source, 0.05)));
+    assert_eq!(
+        (c.buses.len(), c.generators.len(), c.branches.len()),
+        (39, 10, 46)
+    );
+    assert!(c
+        .generators
+        .iter()
+        .all(|g| g.mbase == 100.0 && close(g.x_source, 0.05)));
 }
 
 /// NPCC 140-bus v32 RAW from ANDES (see tests/data/README.md).
@@ -119,12 +154,19 @@ fn transformer_conversion_matches_psse_model() {
     let text = std::fs::read_to_string(data("bad/ok_base.raw")).unwrap();
     // Winding base 200 MVA, WINDV in kV (CW = 2): t1 = 355.35/345, t2 = 131.1/138.
     let text = text
-        .replace("2,3,0,'1 ',1,1,1,0.0,0.0,2,'T',1,1,1.0", "2,3,0,'1 ',2,2,1,0.0,-0.01,2,'T',1,1,1.0")
+        .replace(
+            "2,3,0,'1 ',1,1,1,0.0,0.0,2,'T',1,1,1.0",
+            "2,3,0,'1 ',2,2,1,0.0,-0.01,2,'T',1,1,1.0",
+        )
         .replace("0.0,0.05,100.0", "0.004,0.1,200.0")
         .replace("1.0,345.0,0.0,100.0", "355.35,345.0,30.0,100.0")
         .replace("1.0,138.0\n", "131.1,138.0\n");
     let c = parse_raw(&text, Path::new("x.raw")).unwrap();
-    let t = c.branches.iter().find(|b| b.kind == BranchKind::Transformer).unwrap();
+    let t = c
+        .branches
+        .iter()
+        .find(|b| b.kind == BranchKind::Transformer)
+        .unwrap();
     let (t1, t2) = (355.35 / 345.0, 131.1 / 138.0);
     // PSS/E: z on system base = (0.004 + j0.1)·100/200.
     let (zr, zx) = (0.002, 0.05);
@@ -151,15 +193,27 @@ fn three_winding_transformer_star_bus() {
     let text = text.replace("0 / END OF TRANSFORMER DATA, BEGIN AREA DATA", three);
     let c = parse_raw(&text, Path::new("x.raw")).unwrap();
     assert_eq!(c.buses.len(), 4);
-    let star = c.bus_idx(4).expect("star bus numbered above the largest bus");
+    let star = c
+        .bus_idx(4)
+        .expect("star bus numbered above the largest bus");
     assert!(close(c.buses[star].vm, 1.01));
     let legs: Vec<_> = c.branches.iter().filter(|b| b.to == star).collect();
     assert_eq!(legs.len(), 3);
     // Z1 = (0.10 + 0.16 − 0.20)/2, Z2 = (0.10 + 0.20 − 0.16)/2, Z3 = (0.20 + 0.16 − 0.10)/2.
-    for (leg, (x, tap, rate)) in legs.iter().zip([(0.03, 1.05, 300.0), (0.07, 1.0, 200.0), (0.13, 0.98, 100.0)]) {
-        assert!(close(leg.x, x) && close(leg.tap, tap) && close(leg.rate_a, rate), "{leg:?}");
+    for (leg, (x, tap, rate)) in
+        legs.iter()
+            .zip([(0.03, 1.05, 300.0), (0.07, 1.0, 200.0), (0.13, 0.98, 100.0)])
+    {
+        assert!(
+            close(leg.x, x) && close(leg.tap, tap) && close(leg.rate_a, rate),
+            "{leg:?}"
+        );
     }
-    assert!(c.warnings.iter().any(|w| w.contains("star bus 4")), "{:?}", c.warnings);
+    assert!(
+        c.warnings.iter().any(|w| w.contains("star bus 4")),
+        "{:?}",
+        c.warnings
+    );
 }
 
 /// Load sign conventions, generator at a PQ bus, switched shunt and v35 layout details.
@@ -184,7 +238,7 @@ fn v35_layout_and_conventions() {
         0 / END OF BRANCH DATA\n\
         0 / END OF SYSTEM SWITCHING DEVICE DATA\n\
         0 / END OF TRANSFORMER DATA\n\
-        0 / END OF AREA DATA\n0\n0\n0\n0\n0\n0\n0\n0\n0\n0 / END OF FACTS\n\
+        0 / END OF AREA DATA\n0\n0\n0\n0\n0\n0\n0\n0\n0 / END OF FACTS\n\
         2,'1',1,0,1,1.05,0.95,0,0,100.0,'',25.0,1,1,25.0\n\
         0 / END OF SWITCHED SHUNT DATA\n0\n0\n\
         0 / END OF SUBSTATION DATA\nQ\n";
@@ -193,10 +247,14 @@ fn v35_layout_and_conventions() {
     assert_eq!(c.buses[0].name, "A, B");
     let l = &c.loads[0];
     assert!(close(l.ip, 0.02) && close(l.iq, 0.01) && close(l.yp, 0.03));
-    assert!(close(l.yq, 0.04), "YQ = −4 Mvar (inductive) is +0.04 pu consumption");
+    assert!(
+        close(l.yq, 0.04),
+        "YQ = −4 Mvar (inductive) is +0.04 pu consumption"
+    );
     assert!(close(c.generators[0].mbase, 250.0) && c.generators[0].in_service);
     assert!(!c.generators[1].in_service, "generator at an IDE 1 bus");
     assert!(close(c.branches[0].rate_a, 111.0) && close(c.branches[0].rate_c, 333.0));
+    assert_eq!(c.shunts.len(), 1, "{:?}", c.warnings);
     assert!(close(c.shunts[0].b, 0.25) && c.shunts[0].id == "SW");
     assert!(c.warnings.iter().any(|w| w.contains("system-wide")));
 }
@@ -206,7 +264,10 @@ fn dyr_ieee39_ref() {
     let c = ieee39();
     let d = read_dyr(&root().join("cases/ieee39/ieee39_ref.dyr"), &c).unwrap();
     assert_eq!(d.records.len(), 30);
-    assert!(d.records.iter().all(|r| r.supported && r.generator.is_some()));
+    assert!(d
+        .records
+        .iter()
+        .all(|r| r.supported && r.generator.is_some()));
     assert!(d.warnings.is_empty());
     let g30 = d.of_model("GENROU").next().unwrap();
     assert_eq!((g30.bus, g30.line), (30, 1));
@@ -228,16 +289,37 @@ fn dyr_ieee39_paper() {
 #[test]
 fn dyr_activsg2000_unsupported_summary() {
     let c = read_raw(&root().join("cases/activsg2000/ACTIVSg2000.RAW")).unwrap();
-    let d = read_dyr(&root().join("cases/activsg2000/ACTIVSg2000_dynamics.dyr"), &c).unwrap();
+    let d = read_dyr(
+        &root().join("cases/activsg2000/ACTIVSg2000_dynamics.dyr"),
+        &c,
+    )
+    .unwrap();
     let count = |m: &str| d.records.iter().filter(|r| r.model == m).count();
-    assert_eq!((count("GENROU"), count("GENSAL"), count("IEEET1"), count("IEEEG1")), (410, 25, 23, 43));
+    assert_eq!(
+        (
+            count("GENROU"),
+            count("GENSAL"),
+            count("IEEET1"),
+            count("IEEEG1")
+        ),
+        (410, 25, 23, 43)
+    );
     let ggov1 = d.unsupported.iter().find(|u| u.model == "GGOV1").unwrap();
     assert_eq!(ggov1.count, 367);
-    let w = d.warnings.iter().find(|w| w.contains("model GGOV1")).unwrap();
-    assert!(w.starts_with("367 records of model GGOV1 not supported: listed in"), "{w}");
+    let w = d
+        .warnings
+        .iter()
+        .find(|w| w.contains("model GGOV1"))
+        .unwrap();
+    assert!(
+        w.starts_with("367 records of model GGOV1 not supported: listed in"),
+        "{w}"
+    );
     assert!(w.ends_with('…'));
     assert_eq!(d.unsupported.len(), 12);
-    assert!(d.of_model("IEEEG1").all(|r| r.icon(0, "JBUS").is_ok() && r.cons().len() == 20));
+    assert!(d
+        .of_model("IEEEG1")
+        .all(|r| r.icon(0, "JBUS").is_ok() && r.cons().len() == 20));
 }
 
 #[test]
@@ -253,19 +335,30 @@ fn dyr_npcc_multiline() {
 
 #[test]
 fn dyr_syntax_variants() {
-    let c = parse_raw(&std::fs::read_to_string(data("bad/ok_base.raw")).unwrap(), Path::new("b.raw")).unwrap();
+    let c = parse_raw(
+        &std::fs::read_to_string(data("bad/ok_base.raw")).unwrap(),
+        Path::new("b.raw"),
+    )
+    .unwrap();
     let text = "@! header\n// comment line\n1 gencls '1' 5.0, 0.0 / trailing\n2 'XYZ' 1 1 2 'str' 3 /\n2 'XYZ' 1 /\n";
     let d = parse_dyr(text, Path::new("t.dyr"), &c).unwrap();
     assert_eq!(d.records[0].model, "GENCLS");
     assert_eq!(d.records[0].line, 3);
     assert_eq!(d.records[1].values, vec![1.0, 2.0, 3.0]);
-    assert_eq!(d.warnings, vec!["2 records of model XYZ not supported: listed in t.dyr lines 4, 5"]);
+    assert_eq!(
+        d.warnings,
+        vec!["2 records of model XYZ not supported: listed in t.dyr lines 4, 5"]
+    );
 }
 
 /// Every malformed file gives `file:line: field:` as listed.
 #[test]
 fn bad_corpus_errors_name_file_line_field() {
-    let ok = parse_raw(&std::fs::read_to_string(data("bad/ok_base.raw")).unwrap(), Path::new("ok_base.raw")).unwrap();
+    let ok = parse_raw(
+        &std::fs::read_to_string(data("bad/ok_base.raw")).unwrap(),
+        Path::new("ok_base.raw"),
+    )
+    .unwrap();
     let raw = [
         ("raw_branch_x_not_number.raw", 14, "branch.X"),
         ("raw_load_unknown_bus.raw", 8, "load.I"),
@@ -291,12 +384,15 @@ fn bad_corpus_errors_name_file_line_field() {
         ("m_bus_bad_type.m", 12, "bus.BUS_TYPE"),
         ("m_branch_unknown_bus.m", 28, "branch.T_BUS"),
         ("m_gen_unknown_bus.m", 22, "gen.GEN_BUS"),
-        ("m_truncated_in_branch.m", 29, "mpc.branch"),
+        ("m_truncated_in_branch.m", 26, "branch"),
     ];
     let check = |name: &str, line: usize, field: &str, e: Option<String>| {
         let e = e.unwrap_or_else(|| panic!("{name} parsed without error"));
         let want = format!("{}:{line}: {field}: ", data("bad").join(name).display());
-        assert!(e.starts_with(&want), "{name}: got `{e}`, want prefix `{want}`");
+        assert!(
+            e.starts_with(&want),
+            "{name}: got `{e}`, want prefix `{want}`"
+        );
     };
     for (name, line, field) in raw {
         let p = data("bad").join(name);
@@ -304,15 +400,29 @@ fn bad_corpus_errors_name_file_line_field() {
     }
     for (name, line, field) in dyr {
         let p = data("bad").join(name);
-        check(name, line, field, read_dyr(&p, &ok).err().map(|e| e.to_string()));
+        check(
+            name,
+            line,
+            field,
+            read_dyr(&p, &ok).err().map(|e| e.to_string()),
+        );
     }
     for (name, line, field) in m {
         let p = data("bad").join(name);
         let text = std::fs::read_to_string(&p).unwrap();
-        check(name, line, field, parse_matpower(&text, &p).err().map(|e| e.to_string()));
+        check(
+            name,
+            line,
+            field,
+            parse_matpower(&text, &p).err().map(|e| e.to_string()),
+        );
     }
     assert!(read_dyr(&data("bad/ok_base.dyr"), &ok).is_ok());
-    assert!(parse_matpower(&std::fs::read_to_string(data("bad/ok_case9.m")).unwrap(), Path::new("ok_case9.m")).is_ok());
+    assert!(parse_matpower(
+        &std::fs::read_to_string(data("bad/ok_case9.m")).unwrap(),
+        Path::new("ok_case9.m")
+    )
+    .is_ok());
 }
 
 /// A mutation of a valid file's lines.
@@ -325,7 +435,18 @@ enum Mutation {
 }
 
 fn mutation() -> impl Strategy<Value = Mutation> {
-    let junk = prop::sample::select(vec!["abc", "'", "/", "0", "Q", "-1", "1e999", ",,", "NaN", "9999999999"]);
+    let junk = prop::sample::select(vec![
+        "abc",
+        "'",
+        "/",
+        "0",
+        "Q",
+        "-1",
+        "1e999",
+        ",,",
+        "NaN",
+        "9999999999",
+    ]);
     prop_oneof![
         any::<usize>().prop_map(Mutation::Truncate),
         any::<usize>().prop_map(Mutation::DeleteLine),
