@@ -22,6 +22,7 @@ struct OpPoint {
     p_mw: f64,
     q_mvar: f64,
     mbase: f64,
+    r_source: f64,
     x_source: f64,
 }
 
@@ -37,7 +38,7 @@ impl OpPoint {
             id: "1".into(),
             mbase: self.mbase,
             sbase: 100.0,
-            r_source: 0.0,
+            r_source: self.r_source,
             x_source: self.x_source,
             p0: self.p_mw / 100.0,
             q0: self.q_mvar / 100.0,
@@ -54,6 +55,7 @@ const IEEE39_30: OpPoint = OpPoint {
     p_mw: 250.0,
     q_mvar: 161.762,
     mbase: 1040.0,
+    r_source: 0.0,
     x_source: 0.217,
 };
 /// cases/ieee39/ieee39_ref.dyr, machine 30 (no saturation).
@@ -77,6 +79,7 @@ const PSSE_102: OpPoint = OpPoint {
     p_mw: 100.0,
     q_mvar: -3.247,
     mbase: 100.0,
+    r_source: 0.0,
     x_source: 0.25,
 };
 /// tests/data/psse/GENROU/ThreeBus_GENROU.dyr, machine 102.
@@ -378,4 +381,37 @@ fn delta_branch_is_right_at_leading_power_factor() {
     let vdq = Complex64::i() * op.v() * Complex64::from_polar(1.0, -delta);
     assert!(vdq.im > 0.0, "vq > 0 at δ = {delta}");
     assert!(delta.abs() <= PI);
+}
+
+#[test]
+fn machines_with_armature_resistance_keep_pf_power_and_losses() {
+    let op = OpPoint {
+        r_source: 0.004,
+        ..PSSE_102
+    };
+    let (v, s) = (op.v(), Complex64::new(op.p_mw, op.q_mvar) / 100.0);
+    let loss = op.r_source * (s / v).norm_sqr(); // Ra·|I|², MBASE = SBASE here
+    let sal = gensal::Params::from_cons(&GENSAL_CONS).unwrap();
+    let devices: [Box<dyn Device>; 3] = [
+        Box::new(genrou(&PSSE_102_CONS, &op)),
+        Box::new(Gensal::new(sal, op.input(), PLACE)),
+        Box::new(Gencls::new(
+            gencls::Params::from_cons(&[4.0, 0.0]).unwrap(),
+            OpPoint {
+                x_source: 0.3,
+                ..op
+            }
+            .input(),
+            PLACE,
+        )),
+    ];
+    for dev in devices {
+        let model = dev.model();
+        let mut b = bench(dev, &op);
+        assert!(b.own_residual_norm() <= 1e-10, "{model}");
+        assert_pf_power(&mut b, &op);
+        let pm0 = b.get(Var::Y(PLACE.y0 + 1));
+        assert!((pm0 - (s.re + loss)).abs() < 1e-12, "{model}: Pm0 = {pm0}");
+        assert!(jac_mismatch(&mut b) < 1e-7, "{model}");
+    }
 }

@@ -1,6 +1,8 @@
 //! GENCLS: classical machine, a constant-magnitude E′ at angle δ behind the RAW ZSOURCE
 //! `R + jX` (notes §3). `H = 0` is PSS/E's infinite bus: δ and ω are frozen.
 //! Equations and init are documented in `docs/models/gencls.md`.
+// `!(a > b)` on purpose: it also rejects NaN parameters.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use num_complex::Complex64;
 

@@ -4,6 +4,8 @@
 //! This file also holds the pieces the other machine models share: [`MachineInput`],
 //! [`SwingForm`], [`QuadSat`] and the small forward-mode dual number used for exact local
 //! Jacobians. Equations and the initialisation chain are documented in `docs/models/genrou.md`.
+// `!(a > b)` on purpose: it also rejects NaN parameters.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -333,6 +335,7 @@ impl<const N: usize> Sub for Dual<N> {
         Dual { v: self.v - o.v, d }
     }
 }
+#[allow(clippy::suspicious_arithmetic_impl)] // product rule
 impl<const N: usize> Mul for Dual<N> {
     type Output = Self;
     fn mul(self, o: Self) -> Self {

@@ -1,6 +1,8 @@
 //! GENSAL: salient-pole machine with quadratic saturation on E′q (d-axis only), after
 //! OpenIPSL GENSAL (notes §2). Stator, swing equation and Norton interface are GENROU's.
 //! Equations and init are documented in `docs/models/gensal.md`.
+// `!(a > b)` on purpose: it also rejects NaN parameters.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use num_complex::Complex64;
 

@@ -5,6 +5,8 @@
 //! diagonal itself; a [`ZipLoad`] adds the current of the other two parts into its bus's
 //! current-balance rows (`+I_load`, since it consumes). Below the break-point voltage
 //! PQBRAK both parts blend smoothly (C¹) into constant impedance. See `docs/models/loads.md`.
+// `!(a > b)` on purpose: it also rejects NaN parameters.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::genrou::{dual_jacobian, perr, Scalar};
 use crate::case::Load;
