@@ -7,8 +7,9 @@ use grid_model::dynamics::testbench::TestBench;
 use grid_model::dynamics::{bus_vi, bus_vr, Device, MachineLinks, Placement, Var};
 
 /// Paper IEEET1 record (cases/ieee39/ieee39_paper.dyr): VRMAX, VRMIN, KE entered as 0.
-const PAPER_IEEET1: [f64; 14] =
-    [0.1, 100.0, 0.02, 0.0, 0.0, 0.0, 0.1, 0.03, 1.0, 0.0, 2.9, 0.5, 3.9, 0.86];
+const PAPER_IEEET1: [f64; 14] = [
+    0.1, 100.0, 0.02, 0.0, 0.0, 0.0, 0.1, 0.03, 1.0, 0.0, 2.9, 0.5, 3.9, 0.86,
+];
 /// Paper IEEEG2 record.
 const PAPER_IEEEG2: [f64; 7] = [20.0, 50.0, 9.99, 1.0, 20.0, 0.0, 1.0];
 
@@ -61,7 +62,13 @@ fn two_lag_step(tz: f64, ta: f64, tb: f64, t: f64) -> f64 {
 }
 
 /// Runs to `t_end`, returning the largest |output(row) − expected(t)|.
-fn max_error(b: &mut TestBench, t_end: f64, h: f64, row: Var, expected: impl Fn(f64) -> f64) -> f64 {
+fn max_error(
+    b: &mut TestBench,
+    t_end: f64,
+    h: f64,
+    row: Var,
+    expected: impl Fn(f64) -> f64,
+) -> f64 {
     let mut worst: f64 = 0.0;
     b.run(t_end, h, |b| {
         let e = (b.output(row) - expected(b.t())).abs();
@@ -74,14 +81,42 @@ fn max_error(b: &mut TestBench, t_end: f64, h: f64, row: Var, expected: impl Fn(
 fn residual_is_zero_at_init_for_every_model() {
     let m = machine();
     let mut ex: Vec<(Box<dyn Device>, f64)> = vec![
-        (Box::new(ieeet1::Ieeet1::new(ieeet1::Params::from_cons(&PAPER_IEEET1).unwrap(), &m, PLACE)), 2.1),
-        (Box::new(ieeex1::Ieeex1::new(
-            ieeex1::Params::from_cons(&[0.02, 50.0, 0.06, 1.0, 0.5, 3.0, -3.0, 0.0, 0.46, 0.06, 1.0, 0.0, 3.1, 0.33, 2.3, 0.1]).unwrap(),
-            &m,
-            PLACE,
-        )), 1.8),
-        (Box::new(sexs::Sexs::new(sexs::Params::from_cons(&[0.1, 10.0, 100.0, 0.1, 0.0, 4.0]).unwrap(), &m, PLACE)), 1.9),
-        (Box::new(sexs::Sexs::new(sexs::Params::from_cons(&[0.1, 10.0, 100.0, 0.0, 0.0, 4.0]).unwrap(), &m, PLACE)), 1.9),
+        (
+            Box::new(ieeet1::Ieeet1::new(
+                ieeet1::Params::from_cons(&PAPER_IEEET1).unwrap(),
+                &m,
+                PLACE,
+            )),
+            2.1,
+        ),
+        (
+            Box::new(ieeex1::Ieeex1::new(
+                ieeex1::Params::from_cons(&[
+                    0.02, 50.0, 0.06, 1.0, 0.5, 3.0, -3.0, 0.0, 0.46, 0.06, 1.0, 0.0, 3.1, 0.33,
+                    2.3, 0.1,
+                ])
+                .unwrap(),
+                &m,
+                PLACE,
+            )),
+            1.8,
+        ),
+        (
+            Box::new(sexs::Sexs::new(
+                sexs::Params::from_cons(&[0.1, 10.0, 100.0, 0.1, 0.0, 4.0]).unwrap(),
+                &m,
+                PLACE,
+            )),
+            1.9,
+        ),
+        (
+            Box::new(sexs::Sexs::new(
+                sexs::Params::from_cons(&[0.1, 10.0, 100.0, 0.0, 0.0, 4.0]).unwrap(),
+                &m,
+                PLACE,
+            )),
+            1.9,
+        ),
     ];
     for (dev, efd0) in ex.drain(..) {
         let mut b = exciter_bench(dev, 1.03, efd0);
@@ -90,9 +125,30 @@ fn residual_is_zero_at_init_for_every_model() {
         assert!(b.output(m.efd).abs() <= 1e-12);
     }
     let gov: Vec<(Box<dyn Device>, f64)> = vec![
-        (Box::new(tgov1::Tgov1::new(tgov1::Params::from_cons(&[0.05, 0.5, 1.0, 0.0, 3.0, 10.0, 0.02]).unwrap(), &m, PLACE)), 0.72),
-        (Box::new(ieeeg1::Ieeeg1::new(ieeeg1::Params::from_cons(&ieeeg1_cons()).unwrap(), &m, PLACE)), 0.63),
-        (Box::new(ieeeg2::Ieeeg2::new(ieeeg2::Params::from_cons(&PAPER_IEEEG2).unwrap(), &m, PLACE)), 0.65),
+        (
+            Box::new(tgov1::Tgov1::new(
+                tgov1::Params::from_cons(&[0.05, 0.5, 1.0, 0.0, 3.0, 10.0, 0.02]).unwrap(),
+                &m,
+                PLACE,
+            )),
+            0.72,
+        ),
+        (
+            Box::new(ieeeg1::Ieeeg1::new(
+                ieeeg1::Params::from_cons(&ieeeg1_cons()).unwrap(),
+                &m,
+                PLACE,
+            )),
+            0.63,
+        ),
+        (
+            Box::new(ieeeg2::Ieeeg2::new(
+                ieeeg2::Params::from_cons(&PAPER_IEEEG2).unwrap(),
+                &m,
+                PLACE,
+            )),
+            0.65,
+        ),
     ];
     for (dev, pm0) in gov {
         let mut b = governor_bench(dev, pm0);
@@ -118,18 +174,27 @@ fn ieeet1_paper_zero_rules_give_documented_values() {
     assert!((p.vrmax - 0.86 * 3.9).abs() < 1e-12, "{}", p.vrmax);
     assert_eq!(p.vrmin, -p.vrmax);
     let (ec0, efd0) = (1.0, 2.3);
-    let mut b = exciter_bench(Box::new(ieeet1::Ieeet1::new(p, &machine(), PLACE)), ec0, efd0);
-    let dev = b.device();
-    let _ = dev;
+    let mut b = exciter_bench(
+        Box::new(ieeet1::Ieeet1::new(p, &machine(), PLACE)),
+        ec0,
+        efd0,
+    );
     let mut ex = ieeet1::Ieeet1::new(p, &machine(), PLACE);
     let mut x = vec![0.0; 4];
     let mut y = vec![0.6, 0.8, efd0, 0.0];
-    ex.init(&mut grid_model::dynamics::InitVars { x: &mut x, y: &mut y }).unwrap();
+    ex.init(&mut grid_model::dynamics::InitVars {
+        x: &mut x,
+        y: &mut y,
+    })
+    .unwrap();
     // KE := VRMAX/(10·Efd0) − SE(Efd0) so that VR0 = (KE + SE(Efd0))·Efd0 = VRMAX/10.
     let ke = ex.ke();
     let vr0 = (ke + p.sat.se(efd0)) * efd0;
     assert!((vr0 - p.vrmax / 10.0).abs() < 1e-12, "VR0 {vr0}");
-    assert!(ke < 0.0, "with this saturation the computed KE is negative: {ke}");
+    assert!(
+        ke < 0.0,
+        "with this saturation the computed KE is negative: {ke}"
+    );
     assert!((ex.vref() - (ec0 + vr0 / 100.0)).abs() < 1e-12);
     let vr_local = ex.local_index(ieeet1::SLOT_VR).unwrap();
     assert!((x[vr_local] - vr0).abs() < 1e-12);
@@ -140,9 +205,15 @@ fn ieeet1_paper_zero_rules_give_documented_values() {
 fn ieeet1_step_matches_regulator_exciter_cascade() {
     // TR = 0, KF = 0, no saturation: Efd = KA/((1+sTA)(KE+sTE)) · e.
     let (ka, ta, ke, te) = (50.0, 0.05, 1.0, 0.5);
-    let cons = [0.0, ka, ta, 10.0, -10.0, ke, te, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let cons = [
+        0.0, ka, ta, 10.0, -10.0, ke, te, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
     let p = ieeet1::Params::from_cons(&cons).unwrap();
-    let mut b = exciter_bench(Box::new(ieeet1::Ieeet1::new(p, &machine(), PLACE)), 1.0, 1.5);
+    let mut b = exciter_bench(
+        Box::new(ieeet1::Ieeet1::new(p, &machine(), PLACE)),
+        1.0,
+        1.5,
+    );
     set_ec(&mut b, 0.99);
     let tau = te / ke;
     let err = max_error(&mut b, 1.0, 1e-3, machine().efd, |t| {
@@ -156,7 +227,9 @@ fn ieeex1_step_matches_lead_lag_cascade() {
     // TR = 0, TA = 0 (clamped gain), KF = 0, no saturation:
     // Efd = (KA/KE)·(1 + sTC)/((1 + sTB)(1 + s·TE/KE)) · e.
     let (ka, tb, tc, ke, te) = (20.0, 1.0, 0.3, 1.0, 0.4);
-    let cons = [0.0, ka, 0.0, tb, tc, 50.0, -50.0, ke, te, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let cons = [
+        0.0, ka, 0.0, tb, tc, 50.0, -50.0, ke, te, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
     let p = ieeex1::Params::from_cons(&cons).unwrap();
     let dev = ieeex1::Ieeex1::new(p, &machine(), PLACE);
     assert_eq!(dev.state_names(), &["vll", "efd", "xf"]);
@@ -172,7 +245,9 @@ fn ieeex1_step_matches_lead_lag_cascade() {
 fn ieeet1_regulator_limit_is_non_windup() {
     // TR = 0, KF = 0, no saturation, VR limited to [−2, 2]; KA·e large so VR rides the limit.
     let (ka, ta, ke, te) = (100.0, 0.1, 1.0, 0.5);
-    let cons = [0.0, ka, ta, 2.0, -2.0, ke, te, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let cons = [
+        0.0, ka, ta, 2.0, -2.0, ke, te, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
     let p = ieeet1::Params::from_cons(&cons).unwrap();
     let dev = ieeet1::Ieeet1::new(p, &machine(), PLACE);
     let ivr = dev.local_index(ieeet1::SLOT_VR).unwrap();
@@ -184,7 +259,11 @@ fn ieeet1_regulator_limit_is_non_windup() {
     let mut worst: f64 = 0.0;
     b.run(0.5, h, |b| {
         let t = b.t();
-        let expect = if t < t_hit { 11.0 - 10.0 * (-t / ta).exp() } else { 2.0 };
+        let expect = if t < t_hit {
+            11.0 - 10.0 * (-t / ta).exp()
+        } else {
+            2.0
+        };
         worst = worst.max((b.state(ivr) - expect).abs());
         if t > t_hit + h {
             assert_eq!(b.state(ivr), 2.0, "VR must sit exactly on VRMAX at t = {t}");
@@ -193,7 +272,7 @@ fn ieeet1_regulator_limit_is_non_windup() {
     assert!(worst < 2e-3, "limited phase error {worst}");
     // Reverse: the regulator input drops below VRMAX and VR leaves at once (no windup).
     let vref = 1.0 + 1.0 / ka;
-    let ec_rev = 1.05;
+    let ec_rev = 1.0;
     set_ec(&mut b, ec_rev);
     let target = ka * (vref - ec_rev);
     let t0 = b.t();
@@ -230,13 +309,17 @@ fn sexs_without_te_is_clamped_gain_on_the_lead_lag() {
         (1.5 + k * 0.01 * (1.0 - (1.0 - r) * (-t / tb).exp())).min(3.0) - 1.5
     });
     assert!(err < 1e-9, "max error {err}");
-    let efd_end = 1.5 + b.output(machine().efd);
-    assert!(efd_end == 3.0 || efd_end < 3.0);
+    // Large step: K·y would exceed EMAX, the output is clamped exactly there.
+    set_ec(&mut b, 0.97);
     b.run(10.0, 1e-2, |b| {
         let efd = 1.5 + b.output(machine().efd);
         assert!(efd <= 3.0);
     });
-    assert_eq!(1.5 + b.output(machine().efd), 3.0, "settles exactly on EMAX");
+    assert_eq!(
+        1.5 + b.output(machine().efd),
+        3.0,
+        "settles exactly on EMAX"
+    );
 }
 
 #[test]
@@ -252,7 +335,11 @@ fn sexs_field_limit_is_non_windup() {
     let h = 1e-3;
     b.run(0.6, h, |b| {
         let t = b.t();
-        let expect = if t < t_hit { 3.0 - 2.0 * (-t / te).exp() } else { 2.0 };
+        let expect = if t < t_hit {
+            3.0 - 2.0 * (-t / te).exp()
+        } else {
+            2.0
+        };
         assert!((b.state(i) - expect).abs() < 2e-3, "t = {t}");
         if t > t_hit + h {
             assert_eq!(b.state(i), 2.0);
@@ -262,7 +349,11 @@ fn sexs_field_limit_is_non_windup() {
     let t0 = b.t();
     b.run(1.0, h, |b| {
         let expect = 1.0 + (2.0 - 1.0) * (-(b.t() - t0) / te).exp();
-        assert!((b.state(i) - expect).abs() < 2e-3, "release at t = {}", b.t());
+        assert!(
+            (b.state(i) - expect).abs() < 2e-3,
+            "release at t = {}",
+            b.t()
+        );
     });
 }
 
@@ -291,7 +382,11 @@ fn tgov1_valve_limit_is_non_windup() {
     let mut worst: f64 = 0.0;
     b.run(1.0, h, |b| {
         let t = b.t();
-        let expect = if t < t_hit { 1.8 - (-t / t1).exp() } else { vmax };
+        let expect = if t < t_hit {
+            1.8 - (-t / t1).exp()
+        } else {
+            vmax
+        };
         worst = worst.max((b.state(0) - expect).abs());
         if t > t_hit + h {
             assert_eq!(b.state(0), vmax, "Pv must sit exactly on VMAX at t = {t}");
@@ -327,7 +422,12 @@ fn ieeeg1_gate_rate_and_position_limits_are_non_windup() {
     set_dw(&mut b, -0.05);
     b.run(3.0, 1e-2, |b| {
         let expect = (0.8 + 0.1 * b.t()).min(1.0);
-        assert!((b.state(0) - expect).abs() < 1e-9, "t = {}", b.t());
+        assert!(
+            (b.state(0) - expect).abs() < 1e-9,
+            "t = {}: {} vs {expect}",
+            b.t(),
+            b.state(0)
+        );
     });
     assert_eq!(b.state(0), 1.0);
     // Closing at Uc = −0.2 pu/s starts immediately at t = 3.
@@ -341,16 +441,17 @@ fn ieeeg1_gate_rate_and_position_limits_are_non_windup() {
 #[test]
 fn ieeeg1_stages_converge_and_split_power_between_machines() {
     let p = ieeeg1::Params::from_cons(&ieeeg1_cons()).unwrap();
-    let run = |h: f64| {
+    let run = |h: f64, t_end: f64| {
         let mut b = governor_bench(Box::new(ieeeg1::Ieeeg1::new(p, &machine(), PLACE)), 0.6);
         set_dw(&mut b, -0.002);
-        b.run(10.0, h, |_| {});
+        b.run(t_end, h, |_| {});
         b.output(machine().pm)
     };
-    let (coarse, fine) = (run(0.01), run(0.0025));
+    let (coarse, fine) = (run(0.01, 10.0), run(0.0025, 10.0));
     assert!((coarse - fine).abs() < 1e-8, "{coarse} vs {fine}");
     // Steady state: ΔGV = K·0.002 = 0.04, all of it HP (K1 + K3 + K5 + K7 = 1).
-    assert!((fine - 0.04).abs() < 2e-3, "{fine}");
+    let settled = run(0.02, 100.0);
+    assert!((settled - 0.04).abs() < 1e-4, "{settled}");
 
     // Cross-compound: LP fractions go to the second machine; its Pm0 must match.
     let mut cons = ieeeg1_cons();
@@ -358,7 +459,12 @@ fn ieeeg1_stages_converge_and_split_power_between_machines() {
     cons[1] = 1.0;
     (cons[11], cons[12]) = (0.2, 0.1); // K1, K2
     let p = ieeeg1::Params::from_cons(&cons).unwrap();
-    let lp = MachineLinks { generator: 1, bus_number: 31, pm: Var::Y(5), ..machine() };
+    let lp = MachineLinks {
+        generator: 1,
+        bus_number: 31,
+        pm: Var::Y(5),
+        ..machine()
+    };
     let dev = ieeeg1::Ieeeg1::with_lp_machine(p, &machine(), Some(&lp), PLACE);
     assert_eq!(dev.ports().outputs.last(), Some(&Var::Y(5)));
     let mut b = TestBench::new(Box::new(dev.clone()));
@@ -383,7 +489,10 @@ fn ieeeg2_water_hammer_jumps_by_minus_twice_the_step() {
     let mut b = governor_bench(Box::new(ieeeg2::Ieeeg2::new(p, &machine(), PLACE)), 0.8);
     set_dw(&mut b, 0.001);
     let du = -k * 0.001;
-    assert!((b.output(machine().pm) + 2.0 * du).abs() < 1e-12, "inverse jump −2·Δu");
+    assert!(
+        (b.output(machine().pm) + 2.0 * du).abs() < 1e-12,
+        "inverse jump −2·Δu"
+    );
     let err = max_error(&mut b, 3.0, 1e-3, machine().pm, |t| {
         du * (1.0 - 3.0 * (-2.0 * t / t4).exp())
     });
@@ -418,17 +527,32 @@ fn invalid_parameters_name_the_field() {
     let mut c = PAPER_IEEET1;
     c[2] = -0.02;
     assert_eq!(field(ieeet1::Params::from_cons(&c).map(|_| ())), "TA");
-    assert_eq!(field(ieeet1::Params::from_cons(&c[..13]).map(|_| ())), "IEEET1");
+    assert_eq!(
+        field(ieeet1::Params::from_cons(&c[..13]).map(|_| ())),
+        "IEEET1"
+    );
     let mut c = ieeeg1_cons();
     c[5] = 0.0;
     assert_eq!(field(ieeeg1::Params::from_cons(&c).map(|_| ())), "T3");
     let mut c = ieeeg1_cons();
     c[3] = 0.0;
     assert_eq!(field(ieeeg1::Params::from_cons(&c).map(|_| ())), "T2");
-    assert_eq!(field(sexs::Params::from_cons(&[0.1, 0.0, 100.0, 0.1, 0.0, 4.0]).map(|_| ())), "TB");
-    assert_eq!(field(tgov1::Params::from_cons(&[0.0, 0.5, 1.0, 0.0, 3.0, 10.0, 0.0]).map(|_| ())), "R");
-    assert_eq!(field(ieeeg2::Params::from_cons(&[20.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0]).map(|_| ())), "T2");
-    assert_eq!(field(ieeeg2::Params::from_cons(&[20.0, 1.0, 1.0, 0.0, 1.0, 0.0, f64::NAN]).map(|_| ())), "T4");
+    assert_eq!(
+        field(sexs::Params::from_cons(&[0.1, 0.0, 100.0, 0.1, 0.0, 4.0]).map(|_| ())),
+        "TB"
+    );
+    assert_eq!(
+        field(tgov1::Params::from_cons(&[0.0, 0.5, 1.0, 0.0, 3.0, 10.0, 0.0]).map(|_| ())),
+        "R"
+    );
+    assert_eq!(
+        field(ieeeg2::Params::from_cons(&[20.0, 0.0, 1.0, 0.0, 1.0, 0.0, 1.0]).map(|_| ())),
+        "T2"
+    );
+    assert_eq!(
+        field(ieeeg2::Params::from_cons(&[20.0, 1.0, 1.0, 0.0, 1.0, 0.0, f64::NAN]).map(|_| ())),
+        "T4"
+    );
 }
 
 #[test]
@@ -439,7 +563,9 @@ fn operating_points_outside_limits_are_init_errors() {
     b.set(m.pm, 1.2);
     assert!(b.init().is_err());
     // IEEET1 with KE = 1: VR0 = Efd0 = 3 > VRMAX = 2.
-    let cons = [0.0, 50.0, 0.05, 2.0, -2.0, 1.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let cons = [
+        0.0, 50.0, 0.05, 2.0, -2.0, 1.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
     let p = ieeet1::Params::from_cons(&cons).unwrap();
     let mut b = TestBench::new(Box::new(ieeet1::Ieeet1::new(p, &m, PLACE)));
     b.set(m.efd, 3.0);

@@ -3,6 +3,11 @@
 //! state at a bound stays there while its derivative points outward and leaves as soon as it
 //! points inward), the residual at initialisation, and an analytic-vs-FD Jacobian check.
 //!
+//! Non-windup realisation: every RK4 stage state and the step result are clamped to the
+//! limits; derivatives are evaluated at the clamped states. A state at its bound with an
+//! outward derivative is therefore clamped back exactly onto the bound each step, and leaves
+//! it on the first step whose derivative points inward (no windup memory).
+//!
 //! Own algebraic variables (if any) are held at their values (treated as prescribed).
 
 use super::device::{fd_jacobian, Device, InitError, InitVars, Var};
@@ -163,8 +168,8 @@ impl TestBench {
         for (s, &(c, w)) in weights.iter().enumerate() {
             let mut xs = x0.clone();
             if let Some(p) = prev {
-                for k in 0..n {
-                    xs[k] += c * h * self.stage[p][k];
+                for (v, k) in xs.iter_mut().zip(&self.stage[p]) {
+                    *v += c * h * k;
                 }
             }
             self.clamp_states(&mut xs);
@@ -225,7 +230,7 @@ impl TestBench {
         self.dev.eval(self.t, &self.inputs, &mut self.outputs);
     }
 
-    /// Own-state derivative at `(t, xs)`, masked by the non-windup rule.
+    /// Own-state derivative at `(t, xs)`.
     fn derivative(&mut self, t: f64, xs: &[f64], out: &mut [f64]) {
         self.apply_inputs(t);
         for (k, &i) in self.own.iter().enumerate() {
@@ -234,12 +239,6 @@ impl TestBench {
         self.gather();
         self.dev.eval(t, &self.inputs, &mut self.outputs);
         out.copy_from_slice(&self.outputs[..xs.len()]);
-        for l in self.dev.limits() {
-            let v = xs[l.state];
-            if (v >= l.hi && out[l.state] > 0.0) || (v <= l.lo && out[l.state] < 0.0) {
-                out[l.state] = 0.0;
-            }
-        }
     }
 
     fn clamp_states(&self, xs: &mut [f64]) {

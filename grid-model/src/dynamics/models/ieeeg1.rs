@@ -68,7 +68,10 @@ impl Params {
             if v >= 0.0 && v.fract() == 0.0 && v <= u32::MAX as f64 {
                 Ok(v as u32)
             } else {
-                Err(ParamError { field, message: format!("must be a non-negative integer, got {v}") })
+                Err(ParamError {
+                    field,
+                    message: format!("must be a non-negative integer, got {v}"),
+                })
             }
         };
         let c = &cons[2..];
@@ -95,7 +98,12 @@ impl Params {
             p.k_hp[j] = finite(hp_names[j], c[9 + 3 * j])?;
             p.k_lp[j] = finite(lp_names[j], c[10 + 3 * j])?;
         }
-        let err = |field, message: &str| Err(ParamError { field, message: message.into() });
+        let err = |field, message: &str| {
+            Err(ParamError {
+                field,
+                message: message.into(),
+            })
+        };
         if p.uc > 0.0 {
             return err("Uc", "closing rate limit must be <= 0");
         }
@@ -103,7 +111,10 @@ impl Params {
             return err("PMIN", "PMIN exceeds PMAX");
         }
         if p.t1 == 0.0 && p.t2 != 0.0 {
-            return err("T2", "lead T2 without lag T1 is improper; set T1 > 0 or T2 = 0");
+            return err(
+                "T2",
+                "lead T2 without lag T1 is improper; set T1 > 0 or T2 = 0",
+            );
         }
         if p.k_hp.iter().sum::<f64>() <= 0.0 {
             return err("K1", "K1 + K3 + K5 + K7 must be > 0 to initialise Po");
@@ -156,7 +167,11 @@ impl Ieeeg1 {
             lp: lp.copied(),
             layout,
             ports: governor_ports(layout.len(), machine, lp.map(|l| l.pm), place),
-            limits: [LocalLimit { state: gv, lo: params.pmin, hi: params.pmax }],
+            limits: [LocalLimit {
+                state: gv,
+                lo: params.pmin,
+                hi: params.pmax,
+            }],
             po: 0.0,
             pm0: 0.0,
             pm0_lp: 0.0,
@@ -251,10 +266,56 @@ impl Device for Ieeeg1 {
         self.po = po;
         self.pm0 = pm0;
         for slot in 0..6 {
-            if let (Some(i), Some(&Var::X(x0))) = (self.layout.get(slot), self.ports.inputs.first()) {
+            if let (Some(i), Some(&Var::X(x0))) = (self.layout.get(slot), self.ports.inputs.first())
+            {
                 vars.set(Var::X(x0 + i), if slot == SLOT_X1 { 0.0 } else { po });
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn icons_stages_and_validation() {
+        let mut c = [
+            31.0, 1.0, 20.0, 0.5, 0.1, 0.25, 0.3, -0.3, 1.0, 0.0, 0.1, 0.3, 0.0, 0.0, 0.3, 0.0,
+            0.4, 0.4, 0.0, 0.0, 0.0, 0.0,
+        ];
+        let p = Params::from_cons(&c).unwrap();
+        assert_eq!((p.jbus, p.m), (31, 1));
+        assert_eq!(p.t, [0.1, 0.0, 0.4, 0.0]);
+        let links = MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 30,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(3),
+            mbase: 100.0,
+        };
+        let d = Ieeeg1::new(p, &links, Placement { x0: 0, y0: 0 });
+        assert_eq!(d.state_names(), &["x1", "gv", "x4", "x6"]);
+        assert_eq!(
+            d.limits()[0],
+            LocalLimit {
+                state: 1,
+                lo: 0.0,
+                hi: 1.0
+            }
+        );
+        assert_eq!(d.ports().outputs.len(), 5);
+        c[0] = 1.5;
+        assert_eq!(Params::from_cons(&c).unwrap_err().field, "JBUS");
+        c[0] = 0.0;
+        c[7] = 0.1;
+        assert_eq!(Params::from_cons(&c).unwrap_err().field, "Uc");
+        c[7] = -0.3;
+        (c[11], c[14], c[17]) = (0.0, 0.0, 0.0);
+        assert_eq!(Params::from_cons(&c).unwrap_err().field, "K1");
     }
 }

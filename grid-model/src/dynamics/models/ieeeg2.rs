@@ -59,7 +59,10 @@ impl Params {
             t4: non_negative("T4", cons[6])?,
         };
         if p.pmin > p.pmax {
-            return Err(ParamError { field: "PMIN", message: "PMIN exceeds PMAX".into() });
+            return Err(ParamError {
+                field: "PMIN",
+                message: "PMIN exceeds PMAX".into(),
+            });
         }
         if p.t1 == 0.0 && p.t3 == 0.0 && p.t2 != 0.0 {
             return Err(ParamError {
@@ -177,7 +180,10 @@ impl Device for Ieeeg2 {
             return Err(init_error(
                 "IEEEG2",
                 &m,
-                format!("Pm0 = {pm0} outside [PMIN, PMAX] = [{}, {}]", self.p.pmin, self.p.pmax),
+                format!(
+                    "Pm0 = {pm0} outside [PMIN, PMAX] = [{}, {}]",
+                    self.p.pmin, self.p.pmax
+                ),
             ));
         }
         self.po = pm0;
@@ -190,5 +196,40 @@ impl Device for Ieeeg2 {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_t1_moves_to_the_lead_lag() {
+        let links = MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 30,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(3),
+            mbase: 100.0,
+        };
+        let place = Placement { x0: 0, y0: 0 };
+        let paper = Params::from_cons(&[20.0, 50.0, 9.99, 1.0, 20.0, 0.0, 1.0]).unwrap();
+        assert_eq!(
+            Ieeeg2::new(paper, &links, place).state_names(),
+            &["xa", "xb", "xw"]
+        );
+        let p = Params::from_cons(&[20.0, 5.0, 2.0, 0.0, 20.0, 0.0, 0.0]).unwrap();
+        let d = Ieeeg2::new(p, &links, place);
+        assert_eq!(d.state_names(), &["xb"]);
+        assert_eq!((d.t1, d.t3), (0.0, 5.0));
+        assert_eq!(
+            Params::from_cons(&[20.0, 5.0, 2.0, 0.0, 0.0, 1.0, 0.0])
+                .unwrap_err()
+                .field,
+            "PMIN"
+        );
     }
 }

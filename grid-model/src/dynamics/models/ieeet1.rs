@@ -173,3 +173,62 @@ impl Device for Ieeet1 {
         self.core.init(vars)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::Var;
+
+    fn links() -> MachineLinks {
+        MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 1,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(3),
+            mbase: 100.0,
+        }
+    }
+
+    #[test]
+    fn zero_time_constants_remove_states() {
+        let mut c = [
+            0.1, 100.0, 0.02, 5.0, -5.0, 1.0, 0.1, 0.03, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ];
+        let place = Placement { x0: 3, y0: 0 };
+        let d = Ieeet1::new(Params::from_cons(&c).unwrap(), &links(), place);
+        assert_eq!(d.state_names(), &["vm", "vr", "efd", "xf"]);
+        assert_eq!(
+            d.limits(),
+            &[LocalLimit {
+                state: 1,
+                lo: -5.0,
+                hi: 5.0
+            }]
+        );
+        assert_eq!(d.ports().inputs[0], Var::X(3));
+        assert_eq!(d.ports().outputs.last(), Some(&Var::Y(2)));
+        (c[0], c[2]) = (0.0, 0.0);
+        let d = Ieeet1::new(Params::from_cons(&c).unwrap(), &links(), place);
+        assert_eq!(d.state_names(), &["efd", "xf"]);
+        assert!(d.limits().is_empty());
+        assert_eq!(d.local_index(SLOT_EFD), Some(0));
+    }
+
+    #[test]
+    fn vrmax_rule_with_positive_ke_scales_by_e2() {
+        let c = [
+            0.0, 100.0, 0.02, 0.0, 0.0, 0.5, 0.1, 0.03, 1.0, 0.0, 2.9, 0.5, 3.9, 0.86,
+        ];
+        let p = Params::from_cons(&c).unwrap();
+        assert!((p.vrmax - (0.5 + 0.86) * 3.9).abs() < 1e-12);
+        assert_eq!(p.vrmin, -p.vrmax);
+        // Saturation disabled and KE ≤ 0: the computed VRMAX is 0, which is rejected.
+        let c = [
+            0.0, 100.0, 0.02, 0.0, 0.0, 0.0, 0.1, 0.03, 1.0, 0.0, 0.0, 0.5, 3.9, 0.86,
+        ];
+        assert_eq!(Params::from_cons(&c).unwrap_err().field, "VRMAX");
+    }
+}

@@ -182,3 +182,54 @@ impl Device for Ieeex1 {
         self.core.init(vars)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dynamics::{InitVars, Var};
+
+    #[test]
+    fn lead_lag_state_initialises_to_vr0_over_ka() {
+        let links = MachineLinks {
+            generator: 2,
+            bus: 1,
+            bus_number: 5,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(4),
+            pm: Var::Y(5),
+            mbase: 100.0,
+        };
+        let c = [
+            0.02, 50.0, 0.06, 1.0, 0.5, 0.0, 0.0, 0.0, 0.46, 0.06, 1.0, 0.0, 3.1, 0.33, 2.3, 0.1,
+        ];
+        let p = Params::from_cons(&c).unwrap();
+        let mut d = Ieeex1::new(p, &links, Placement { x0: 0, y0: 6 });
+        assert_eq!(d.state_names(), &["vm", "vll", "vr", "efd", "xf"]);
+        let mut x = vec![0.0; 5];
+        let mut y = vec![0.0, 0.0, 1.0, 0.2, 1.7, 0.0];
+        d.init(&mut InitVars {
+            x: &mut x,
+            y: &mut y,
+        })
+        .unwrap();
+        let vr0 = x[d.local_index(SLOT_VR).unwrap()];
+        // KE = 0 rule: VR0 = VRMAX/10.
+        assert!((vr0 - d.vr_limits().1 / 10.0).abs() < 1e-12);
+        assert!((x[d.local_index(SLOT_VLL).unwrap()] - vr0 / 50.0).abs() < 1e-15);
+        assert!((d.vref() - (1.0f64.hypot(0.2) + vr0 / 50.0)).abs() < 1e-12);
+        let mut out = vec![1.0; 6];
+        let inputs: Vec<f64> = d
+            .ports()
+            .inputs
+            .iter()
+            .map(|v| match *v {
+                Var::X(i) => x[i],
+                Var::Y(i) => y[i],
+            })
+            .collect();
+        d.eval(0.0, &inputs, &mut out);
+        assert!(out.iter().all(|v| v.abs() < 1e-12), "{out:?}");
+        assert_eq!(Params::from_cons(&c[..15]).unwrap_err().field, "IEEEX1");
+    }
+}

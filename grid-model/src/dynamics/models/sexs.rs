@@ -191,7 +191,7 @@ impl Device for Sexs {
         let m = self.machine;
         let efd0 = vars.get(m.efd);
         let ec0 = vars.get(bus_vr(m.bus)).hypot(vars.get(bus_vi(m.bus)));
-        if !(efd0 >= self.p.emin && efd0 <= self.p.emax) || !ec0.is_finite() {
+        if !(efd0 >= self.p.emin && efd0 <= self.p.emax && ec0.is_finite()) {
             return Err(init_error(
                 "SEXS",
                 &m,
@@ -210,5 +210,47 @@ impl Device for Sexs {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn te_zero_has_no_efd_state_and_limits_are_checked() {
+        let p = Params::from_cons(&[0.1, 10.0, 100.0, 0.0, 0.0, 4.0]).unwrap();
+        let links = MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 1,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(3),
+            mbase: 100.0,
+        };
+        let d = Sexs::new(p, &links, Placement { x0: 0, y0: 4 });
+        assert_eq!(d.state_names(), &["xl"]);
+        assert!(d.limits().is_empty());
+        assert_eq!(d.ports().outputs, vec![Var::X(0), Var::Y(2)]);
+        assert_eq!(
+            Params::from_cons(&[0.1, 10.0, 100.0, 0.1, 5.0, 4.0])
+                .unwrap_err()
+                .field,
+            "EMAX"
+        );
+        assert_eq!(
+            Params::from_cons(&[0.1, 10.0, 0.0, 0.1, 0.0, 4.0])
+                .unwrap_err()
+                .field,
+            "K"
+        );
+        assert_eq!(
+            Params::from_cons(&[0.1, 10.0, 1.0, -0.1, 0.0, 4.0])
+                .unwrap_err()
+                .field,
+            "TE"
+        );
     }
 }

@@ -89,7 +89,11 @@ impl Tgov1 {
         let layout = StateLayout::new([params.t1 > 0.0, params.t3 > 0.0]);
         let limits = layout
             .get(SLOT_PV)
-            .map(|state| LocalLimit { state, lo: params.vmin, hi: params.vmax })
+            .map(|state| LocalLimit {
+                state,
+                lo: params.vmin,
+                hi: params.vmax,
+            })
             .into_iter()
             .collect();
         Tgov1 {
@@ -197,7 +201,10 @@ impl Device for Tgov1 {
             return Err(init_error(
                 "TGOV1",
                 &m,
-                format!("Pm0 = {pm0} outside [VMIN, VMAX] = [{}, {}]", self.p.vmin, self.p.vmax),
+                format!(
+                    "Pm0 = {pm0} outside [VMIN, VMAX] = [{}, {}]",
+                    self.p.vmin, self.p.vmax
+                ),
             ));
         }
         self.pm0 = pm0;
@@ -208,5 +215,58 @@ impl Device for Tgov1 {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layout_limits_and_validation() {
+        let links = MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 1,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(3),
+            mbase: 100.0,
+        };
+        let p = Params::from_cons(&[0.05, 0.5, 1.0, 0.1, 3.0, 10.0, 0.0]).unwrap();
+        let d = Tgov1::new(p, &links, Placement { x0: 7, y0: 0 });
+        assert_eq!(d.state_names(), &["pv", "x"]);
+        assert_eq!(
+            d.limits(),
+            &[LocalLimit {
+                state: 0,
+                lo: 0.1,
+                hi: 1.0
+            }]
+        );
+        assert_eq!(d.ports().inputs, vec![Var::X(7), Var::X(8), Var::X(11)]);
+        let p = Params::from_cons(&[0.05, 0.0, 1.0, 0.1, 0.0, 10.0, 0.0]).unwrap();
+        let d = Tgov1::new(p, &links, Placement { x0: 7, y0: 0 });
+        assert_eq!(d.state_names(), &["x"]);
+        assert_eq!(d.local_index(SLOT_X), Some(0));
+        assert_eq!(
+            Params::from_cons(&[0.05, 0.5, 1.0, 1.1, 3.0, 10.0, 0.0])
+                .unwrap_err()
+                .field,
+            "VMIN"
+        );
+        assert_eq!(
+            Params::from_cons(&[0.05, 0.5, 1.0, 0.0, 3.0, 0.0, 0.0])
+                .unwrap_err()
+                .field,
+            "T2"
+        );
+        assert_eq!(
+            Params::from_cons(&[0.05, -0.5, 1.0, 0.0, 3.0, 1.0, 0.0])
+                .unwrap_err()
+                .field,
+            "T1"
+        );
     }
 }

@@ -75,7 +75,7 @@ impl DcExciterData {
             };
             self.vrmin = -self.vrmax;
             self.vrmax_computed = true;
-            if !(self.vrmax > 0.0) {
+            if self.vrmax.is_nan() || self.vrmax <= 0.0 {
                 return Err(ParamError {
                     field: "VRMAX",
                     message: format!(
