@@ -29,7 +29,7 @@ fn setup(n_bus: usize, every: usize, options: Options) -> (GridDae, DaeState, In
 }
 
 fn steps(c: &mut Criterion) {
-    let mut group = c.benchmark_group("1000_steps");
+    let mut group = c.benchmark_group("steps");
     group
         .sample_size(10)
         .measurement_time(Duration::from_secs(4))
@@ -48,12 +48,18 @@ fn steps(c: &mut Criterion) {
                 p.n_diff() + p.n_alg(),
                 if name == "n250" { 250 } else { 5000 }
             );
-            group.bench_function(format!("{name}/{policy:?}"), |b| {
+            // Honest at 5000 unknowns costs seconds per 1000 steps: time 100 and scale.
+            let n_steps = if name == "n5000" && policy == NewtonPolicy::Honest {
+                100
+            } else {
+                1000
+            };
+            group.bench_function(format!("{name}/{policy:?}/{n_steps}_steps"), |b| {
                 b.iter_batched_ref(
                     || s0.clone(),
                     |s| {
                         integ.invalidate_jacobian();
-                        for _ in 0..1000 {
+                        for _ in 0..n_steps {
                             integ.step(&p, s, H).expect("step");
                         }
                     },
@@ -64,7 +70,7 @@ fn steps(c: &mut Criterion) {
             let mut s = s0.clone();
             integ.reset_stats();
             integ.invalidate_jacobian();
-            for _ in 0..1000 {
+            for _ in 0..n_steps {
                 integ.step(&p, &mut s, H).expect("step");
             }
             eprintln!("{name}/{policy:?}: {:?}", integ.stats());

@@ -338,6 +338,7 @@ impl Integrator {
         };
         info.method = method;
         self.load(state);
+        self.predict(state, h);
         self.clamp_backup.copy_from_slice(&state.clamp);
         let honest = self.opts.policy == NewtonPolicy::Honest;
         let result = self.solve_with_limits(p, state, t1, mode, honest, info);
@@ -462,7 +463,7 @@ impl Integrator {
             self.lu_valid = false;
         }
         let mut rnorm = self.eval_residual(p, state, t1, mode)?;
-        let mut prev_norm = f64::INFINITY;
+        let mut prev_norm = f64::NAN;
         let mut uses = if self.lu_valid { 1 } else { 0 };
         let mut iters = 0;
         while iters < max_iter {
@@ -484,7 +485,12 @@ impl Integrator {
                 continue;
             }
             let norm = self.scaled_norm();
-            let rate = norm / prev_norm;
+            // NaN (no comparison holds) until two updates are known.
+            let rate = if prev_norm.is_finite() {
+                norm / prev_norm
+            } else {
+                f64::NAN
+            };
             if uses > 0 && norm > 1.0 && rate > contraction {
                 // Reused factorisation contracts too slowly: refresh and restart from here.
                 self.lu_valid = false;
@@ -499,7 +505,13 @@ impl Integrator {
             uses += 1;
             prev_norm = norm;
             rnorm = self.eval_residual(p, state, t1, mode)?;
-            if norm <= 1.0 && rnorm <= res_tol {
+            // Remaining error estimate θ/(1−θ)·‖Δ_k‖ (Hairer–Wanner) when a rate is known.
+            let remaining = if rate < 1.0 {
+                rate / (1.0 - rate) * norm
+            } else {
+                norm
+            };
+            if norm.min(remaining) <= 1.0 && rnorm <= res_tol {
                 return Ok(iters);
             }
         }
@@ -607,6 +619,16 @@ impl Integrator {
         self.lu_valid = true;
         self.lu_coeff = coeff;
         Ok(())
+    }
+
+    /// Explicit-Euler predictor for the free differential states, `x_n + h·f_n`
+    /// (clamped states stay at their bound; `y` starts from `y_n`).
+    fn predict(&mut self, state: &DaeState, h: f64) {
+        for i in 0..self.n_x {
+            if state.clamp[i] == Clamp::Free {
+                self.z[i] = state.x[i] + h * state.f_prev[i];
+            }
+        }
     }
 
     /// Copies `[x; y]` into the Newton iterate.
