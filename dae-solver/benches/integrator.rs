@@ -120,9 +120,14 @@ fn lu_kinds(c: &mut Criterion) {
                     lu.factor().expect("factor")
                 })
             });
-            let mut rhs: Vec<f64> = (0..pattern.n()).map(|i| (i as f64).sin()).collect();
+            let b0: Vec<f64> = (0..pattern.n()).map(|i| (i as f64).sin()).collect();
+            let mut rhs = b0.clone();
+            // Includes a copy of the right-hand side (n f64), negligible next to the solve.
             group.bench_function(format!("{name}/{kind:?}/solve"), |b| {
-                b.iter(|| lu.solve_in_place(black_box(&mut rhs)).expect("solve"))
+                b.iter(|| {
+                    rhs.copy_from_slice(&b0);
+                    lu.solve_in_place(black_box(&mut rhs)).expect("solve")
+                })
             });
         }
     }

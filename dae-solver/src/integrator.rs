@@ -191,6 +191,7 @@ impl Integrator {
         self.clamp_at_bound_pushing_out(p, state);
         state.y.copy_from_slice(&self.z[self.n_x..]);
         state.f_prev.copy_from_slice(&self.fbuf);
+        state.dy_prev.fill(0.0);
         state.damping_steps = self.opts.damping_steps;
         self.lu_valid = false;
         Ok(iters)
@@ -350,6 +351,14 @@ impl Integrator {
             info.limiter_changed = true;
         }
         state.t = t1;
+        for ((dy, y_new), y_old) in state
+            .dy_prev
+            .iter_mut()
+            .zip(&self.z[self.n_x..])
+            .zip(&state.y)
+        {
+            *dy = (y_new - y_old) / h;
+        }
         state.x.copy_from_slice(&self.z[..self.n_x]);
         state.y.copy_from_slice(&self.z[self.n_x..]);
         state.f_prev.copy_from_slice(&self.fbuf);
@@ -621,13 +630,20 @@ impl Integrator {
         Ok(())
     }
 
-    /// Explicit-Euler predictor for the free differential states, `x_n + h·f_n`
-    /// (clamped states stay at their bound; `y` starts from `y_n`).
+    /// Explicit predictor: `x_n + h·f_n` for the free differential states (clamped ones
+    /// stay at their bound) and `y_n + h·(y_n − y_{n−1})/h_{n}` for the algebraic ones.
     fn predict(&mut self, state: &DaeState, h: f64) {
         for i in 0..self.n_x {
             if state.clamp[i] == Clamp::Free {
                 self.z[i] = state.x[i] + h * state.f_prev[i];
             }
+        }
+        for ((z, y), dy) in self.z[self.n_x..]
+            .iter_mut()
+            .zip(&state.y)
+            .zip(&state.dy_prev)
+        {
+            *z = y + h * dy;
         }
     }
 
@@ -645,6 +661,7 @@ impl Integrator {
             ("state.x", self.n_x, state.x.len()),
             ("state.y", self.n_y, state.y.len()),
             ("state.f_prev", self.n_x, state.f_prev.len()),
+            ("state.dy_prev", self.n_y, state.dy_prev.len()),
             ("state.clamp", self.n_x, state.clamp.len()),
         ];
         for (what, expected, found) in dims {

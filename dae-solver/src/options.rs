@@ -38,9 +38,11 @@ pub struct Options {
     /// Newton refactorisation policy. Default [`NewtonPolicy::VeryDishonest`].
     pub policy: NewtonPolicy,
     /// Absolute tolerance of the scaled update norm `max_i |Δz_i| / (atol + rtol·|z_i|) ≤ 1`.
-    /// Default `1e-7` (per unit / rad).
+    /// Default `1e-9` (per unit / rad): with [`NewtonPolicy::VeryDishonest`]'s linear
+    /// convergence, `1e-7` let the accepted Newton error drift to ~2e-5 over 1000 steps of a
+    /// large swing on the benchmark grid, `1e-9` keeps it near 1e-7.
     pub atol: f64,
-    /// Relative tolerance of the scaled update norm. Default `1e-7`.
+    /// Relative tolerance of the scaled update norm. Default `1e-9`.
     pub rtol: f64,
     /// Newton also requires the residual max-norm to be at most this. Differential rows are
     /// the trapezoidal/Euler equations in state units, algebraic rows are `g` as the problem
@@ -73,8 +75,8 @@ impl Default for Options {
         Self {
             method: Method::Trapezoidal,
             policy: NewtonPolicy::VeryDishonest,
-            atol: 1e-7,
-            rtol: 1e-7,
+            atol: 1e-9,
+            rtol: 1e-9,
             residual_tol: 1e-8,
             max_iterations: 15,
             max_stale_iterations: 5,

@@ -28,6 +28,10 @@ pub struct DaeState {
     /// `f(t, x, y)` at the current point, needed by the trapezoidal rule. Kept consistent
     /// by [`crate::Integrator::reinitialize`] and [`crate::Integrator::step`].
     pub f_prev: Vec<f64>,
+    /// Slope of `y` over the last step, `(y_n − y_{n−1}) / h`, used to predict `y` for the
+    /// next Newton solve (zero after [`crate::Integrator::reinitialize`], so no prediction
+    /// crosses an event).
+    pub dy_prev: Vec<f64>,
     /// Limiter flag per differential state (length `x.len()`).
     pub clamp: Vec<Clamp>,
     /// Backward-Euler damping steps still to take before returning to the trapezoidal rule.
@@ -39,11 +43,12 @@ impl DaeState {
     /// steps. `f_prev` is filled by [`crate::Integrator::reinitialize`], which must run
     /// before the first step.
     pub fn new(t: f64, x: Vec<f64>, y: Vec<f64>) -> Self {
-        let n_x = x.len();
+        let (n_x, n_y) = (x.len(), y.len());
         Self {
             t,
             x,
             y,
+            dy_prev: vec![0.0; n_y],
             f_prev: vec![0.0; n_x],
             clamp: vec![Clamp::Free; n_x],
             damping_steps: 0,
