@@ -18,6 +18,66 @@ pub struct Cli {
 pub enum Command {
     /// Solve an AC power flow (Newton–Raphson) and print bus voltages and branch flows.
     Pf(PfArgs),
+    /// Run a time-domain simulation of a case with DYR dynamics through a list of events.
+    Simulate(SimulateArgs),
+}
+
+/// Arguments of `gridswitch simulate`.
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
+    pub case: PathBuf,
+    /// Dynamic data (PSS/E `.dyr`).
+    #[arg(long)]
+    pub dyr: PathBuf,
+    /// An event: `fault:BUS:T_ON:T_OFF[:X_PU]`, `trip:FROM-TO[-CKT]:T`, `close:FROM-TO[-CKT]:T`,
+    /// `gentrip:BUS[-ID]:T`, `load:BUS:T:FACTOR`, `busdisconnect:BUS:T`. Repeatable.
+    #[arg(long, value_parser = parse_event)]
+    pub event: Vec<grid_model::dynamics::event::EventSpec>,
+    /// A TOML scenario file with `tf`, `step` and `[[events]]` tables (`kind = "trip"`, …).
+    #[arg(long)]
+    pub scenario: Option<PathBuf>,
+    /// Final time, s (default 20, or the scenario's).
+    #[arg(long)]
+    pub tf: Option<f64>,
+    /// Integration step, s or a fraction like `1/120` (default 1/120).
+    #[arg(long)]
+    pub step: Option<String>,
+    /// Swing-equation form: `psse` (Pm/ω, PSS/E) or `torque` (ANDES).
+    #[arg(long, value_enum, default_value_t = Swing::Psse)]
+    pub swing: Swing,
+    /// Trajectory CSV.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Plot of rotor speeds and bus voltages (`.svg` or `.png`).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Run summary JSON (steps, Newton iterations, factorisations, wall seconds, outcome).
+    #[arg(long)]
+    pub summary: Option<PathBuf>,
+}
+
+/// Swing-equation form.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Swing {
+    /// `2H dω/dt = (Pm − D Δω)/ω − Te` (PSS/E).
+    Psse,
+    /// `2H dω/dt = Pm − Te − D Δω` (ANDES: governor output used as torque).
+    Torque,
+}
+
+impl From<Swing> for grid_model::dynamics::models::genrou::SwingForm {
+    fn from(s: Swing) -> Self {
+        match s {
+            Swing::Psse => Self::Psse,
+            Swing::Torque => Self::Torque,
+        }
+    }
+}
+
+fn parse_event(s: &str) -> Result<grid_model::dynamics::event::EventSpec, String> {
+    s.parse()
+        .map_err(|e: grid_model::dynamics::event::EventError| e.message)
 }
 
 /// Arguments of `gridswitch pf`.

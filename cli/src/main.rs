@@ -2,6 +2,7 @@
 
 mod args;
 mod cmd;
+mod plot;
 
 use std::process::ExitCode;
 
@@ -11,6 +12,8 @@ use args::{Cli, Command};
 
 /// Exit code of a power flow that did not converge.
 pub const EXIT_NOT_CONVERGED: u8 = 2;
+/// Exit code of a simulation that collapsed before its end time.
+pub const EXIT_COLLAPSED: u8 = 3;
 /// Exit code of any other failure (unreadable case, bad arguments to the library).
 pub const EXIT_ERROR: u8 = 1;
 
@@ -18,10 +21,12 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Pf(a) => cmd::pf::run(&a),
+        Command::Simulate(a) => cmd::simulate::run(&a),
     };
     match result {
         Ok(cmd::Outcome::Success) => ExitCode::SUCCESS,
         Ok(cmd::Outcome::NotConverged) => ExitCode::from(EXIT_NOT_CONVERGED),
+        Ok(cmd::Outcome::Collapsed) => ExitCode::from(EXIT_COLLAPSED),
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::from(EXIT_ERROR)

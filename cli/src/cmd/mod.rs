@@ -1,6 +1,7 @@
 //! One module per subcommand.
 
 pub mod pf;
+pub mod simulate;
 
 /// How a command ended when it did not fail outright.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -9,4 +10,6 @@ pub enum Outcome {
     Success,
     /// A power flow did not converge (already reported).
     NotConverged,
+    /// A simulation collapsed before its end time (already reported, outputs written).
+    Collapsed,
 }

@@ -21,8 +21,9 @@ pub fn run(args: &PfArgs) -> anyhow::Result<Outcome> {
         Some(path) => {
             read_case(path).with_context(|| format!("cannot read case {}", path.display()))?
         }
-        None => parse_matpower(CASE39, Path::new("case39.m (embedded)"))
-            .context("embedded case39")?,
+        None => {
+            parse_matpower(CASE39, Path::new("case39.m (embedded)")).context("embedded case39")?
+        }
     };
     for w in &case.warnings {
         eprintln!("warning: {w}");
@@ -41,7 +42,13 @@ pub fn run(args: &PfArgs) -> anyhow::Result<Outcome> {
             }
             Ok(Outcome::Success)
         }
-        Err(e @ GridError::PowerFlowDiverged { iterations, max_mismatch, .. }) => {
+        Err(
+            e @ GridError::PowerFlowDiverged {
+                iterations,
+                max_mismatch,
+                ..
+            },
+        ) => {
             if args.format == Format::Json {
                 print_json(&JsonReport {
                     converged: false,
@@ -130,8 +137,16 @@ fn print_json(report: &JsonReport) -> anyhow::Result<()> {
 
 fn print_text(case: &Case, sol: &PowerFlowSolution) {
     let base = case.base_mva;
-    println!("Power flow: {} ({} buses, {} branches)", case.name, case.buses.len(), case.branches.len());
-    println!("{:>8}  {:<12} {:>8} {:>10}", "bus", "name", "Vm (pu)", "Va (deg)");
+    println!(
+        "Power flow: {} ({} buses, {} branches)",
+        case.name,
+        case.buses.len(),
+        case.branches.len()
+    );
+    println!(
+        "{:>8}  {:<12} {:>8} {:>10}",
+        "bus", "name", "Vm (pu)", "Va (deg)"
+    );
     for (b, bus) in case.buses.iter().enumerate() {
         println!(
             "{:>8}  {:<12} {:>8.4} {:>10.4}",

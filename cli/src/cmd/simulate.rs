@@ -1,0 +1,221 @@
+//! `gridswitch simulate`: a time-domain run of a RAW/MATPOWER case with DYR dynamics.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions};
+use grid_model::dynamics::event::EventSpec;
+use grid_model::dynamics::sim::{SimError, SimOptions, Simulation};
+use grid_model::dynamics::trajectory::Trajectory;
+use grid_model::io::dyr::read_dyr;
+use grid_model::io::read_case;
+use grid_model::powerflow::{solve_ac, PfOptions};
+use grid_model::Case;
+use serde::{Deserialize, Serialize};
+
+use super::Outcome;
+use crate::args::SimulateArgs;
+
+/// A scenario file: events and optional run settings.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Scenario {
+    /// Final time, s.
+    tf: Option<f64>,
+    /// Step, s (a number or a fraction such as "1/120").
+    step: Option<toml::Value>,
+    /// Events.
+    #[serde(default)]
+    events: Vec<EventSpec>,
+}
+
+/// What `--summary` writes.
+#[derive(Debug, Serialize)]
+struct Summary {
+    outcome: &'static str,
+    t_end: f64,
+    tf: f64,
+    step: f64,
+    cause: Option<String>,
+    steps: u64,
+    newton_iterations: u64,
+    jacobian_evaluations: u64,
+    factorizations: u64,
+    linear_solves: u64,
+    wall_seconds: f64,
+    build_seconds: f64,
+}
+
+/// Loads a case, its dynamic data and power flow, and builds the initialised model.
+pub fn load_model(
+    case_path: &Path,
+    dyr_path: &Path,
+    opts: &DynamicOptions,
+) -> anyhow::Result<(Case, BuiltModel)> {
+    let case = read_case(case_path)
+        .with_context(|| format!("cannot read case {}", case_path.display()))?;
+    let dyn_data = read_dyr(dyr_path, &case)
+        .with_context(|| format!("cannot read dynamic data {}", dyr_path.display()))?;
+    for w in case.warnings.iter().chain(&dyn_data.warnings) {
+        eprintln!("warning: {w}");
+    }
+    let pf = solve_ac(&case, &PfOptions::default())
+        .with_context(|| format!("power flow of {}", case_path.display()))?;
+    let built = build(&case, &dyn_data, &pf, opts).context("building the dynamic model")?;
+    for w in &built.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok((case, built))
+}
+
+/// Parses a step given as seconds (`0.008333`) or as a fraction (`1/120`).
+pub fn parse_step(s: &str) -> Result<f64, String> {
+    let v = match s.split_once('/') {
+        Some((a, b)) => {
+            let (a, b): (f64, f64) = (
+                a.trim().parse().map_err(|_| format!("bad step `{s}`"))?,
+                b.trim().parse().map_err(|_| format!("bad step `{s}`"))?,
+            );
+            a / b
+        }
+        None => s.trim().parse().map_err(|_| format!("bad step `{s}`"))?,
+    };
+    if v.is_finite() && v > 0.0 && v <= 1.0 {
+        Ok(v)
+    } else {
+        Err(format!("step `{s}` must be in (0, 1] s"))
+    }
+}
+
+fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read scenario {}", path.display()))?;
+    toml::from_str(&text).with_context(|| format!("scenario {}", path.display()))
+}
+
+/// Runs the subcommand.
+pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
+    let scenario = match &args.scenario {
+        Some(p) => read_scenario(p)?,
+        None => Scenario::default(),
+    };
+    let tf = args.tf.or(scenario.tf).unwrap_or(20.0);
+    let step = match (&args.step, &scenario.step) {
+        (Some(s), _) => parse_step(s).map_err(anyhow::Error::msg)?,
+        (None, Some(toml::Value::String(s))) => parse_step(s).map_err(anyhow::Error::msg)?,
+        (None, Some(toml::Value::Float(v))) => {
+            parse_step(&v.to_string()).map_err(anyhow::Error::msg)?
+        }
+        (None, Some(other)) => bail!("scenario step must be a number or \"1/120\", found {other}"),
+        (None, None) => 1.0 / 120.0,
+    };
+    if !(tf.is_finite() && tf > 0.0) {
+        bail!("--tf must be > 0");
+    }
+    let t_build = Instant::now();
+    let opts = DynamicOptions {
+        swing: args.swing.into(),
+    };
+    let (case, built) = load_model(&args.case, &args.dyr, &opts)?;
+    let sim_opts = SimOptions {
+        h: step,
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(built.dae, built.x0, built.y0, 0.0, sim_opts)
+        .context("initialising the simulation")?;
+    let mut events = scenario.events;
+    events.extend(args.event.iter().cloned());
+    for e in &events {
+        sim.schedule(e.resolve(&case)?);
+    }
+    let build_seconds = t_build.elapsed().as_secs_f64();
+
+    let t_run = Instant::now();
+    let mut traj = Trajectory::default();
+    let result = sim.run_recording(tf, &mut traj);
+    let wall_seconds = t_run.elapsed().as_secs_f64();
+    let stats = sim.stats();
+    let (outcome, cause) = match &result {
+        Ok(()) => ("completed", None),
+        Err(SimError::Collapse { cause, .. }) => ("collapsed", Some(cause.to_string())),
+        Err(e) => ("failed", Some(e.to_string())),
+    };
+    if let Some(path) = &args.out {
+        write_csv(path, &traj)?;
+    }
+    if let Some(path) = &args.plot {
+        crate::plot::trajectory_plot(path, &traj, &case.name)
+            .with_context(|| format!("cannot write plot {}", path.display()))?;
+    }
+    let summary = Summary {
+        outcome,
+        t_end: sim.t(),
+        tf,
+        step,
+        cause: cause.clone(),
+        steps: stats.steps,
+        newton_iterations: stats.newton_iterations,
+        jacobian_evaluations: stats.jacobian_evaluations,
+        factorizations: stats.factorizations,
+        linear_solves: stats.linear_solves,
+        wall_seconds,
+        build_seconds,
+    };
+    if let Some(path) = &args.summary {
+        let text = serde_json::to_string_pretty(&summary)?;
+        std::fs::write(path, text + "\n")
+            .with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    eprintln!(
+        "{}: {} at t = {:.4} s; {} steps, {} Newton iterations, {} factorisations, {:.1} ms",
+        case.name,
+        outcome,
+        sim.t(),
+        stats.steps,
+        stats.newton_iterations,
+        stats.factorizations,
+        wall_seconds * 1e3
+    );
+    match cause {
+        Some(c) => {
+            eprintln!("cause: {c}");
+            Ok(Outcome::Collapsed)
+        }
+        None => Ok(Outcome::Success),
+    }
+}
+
+fn write_csv(path: &PathBuf, traj: &Trajectory) -> anyhow::Result<()> {
+    let file =
+        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let mut w = std::io::BufWriter::new(file);
+    traj.write_csv(&mut w)
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn steps_parse_as_numbers_or_fractions() {
+        assert_eq!(parse_step("1/120").unwrap(), 1.0 / 120.0);
+        assert_eq!(parse_step("0.01").unwrap(), 0.01);
+        assert!(parse_step("0").is_err());
+        assert!(parse_step("1/0").is_err());
+        assert!(parse_step("abc").is_err());
+    }
+
+    #[test]
+    fn scenario_files_parse() {
+        let s: Scenario = toml::from_str(
+            "tf = 5\nstep = \"1/60\"\n[[events]]\nkind = \"trip\"\nfrom = 19\nto = 20\nt = 1.0\n\
+             [[events]]\nkind = \"fault\"\nbus = 16\nt_on = 1.0\nt_off = 1.1\n",
+        )
+        .unwrap();
+        assert_eq!(s.events.len(), 2);
+        assert!(matches!(s.events[1], EventSpec::Fault { x, .. } if x == 1e-4));
+        assert!(toml::from_str::<Scenario>("tf = 5\nbogus = 1\n").is_err());
+    }
+}
