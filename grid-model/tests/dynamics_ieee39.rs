@@ -82,7 +82,8 @@ fn check_against(reference: &str, events: &[&str], event_times: &[f64], tf: f64,
         let mut f = std::fs::File::create(Path::new(&dir).join(reference)).unwrap();
         traj.write_csv(&mut f).unwrap();
     }
-    let r = Trajectory::read_csv(&repo().join("tests/data/reference/andes").join(reference)).unwrap();
+    let r =
+        Trajectory::read_csv(&repo().join("tests/data/reference/andes").join(reference)).unwrap();
     let cmp = compare(&r, &traj, event_times, 2.5 / 120.0, skip);
     eprintln!("{reference}: {cmp}");
     assert!(cmp.within(1e-4, 0.005, 0.02), "{reference}: {cmp}");
@@ -90,7 +91,13 @@ fn check_against(reference: &str, events: &[&str], event_times: &[f64], tf: f64,
 
 #[test]
 fn fault16_matches_andes() {
-    check_against("ieee39_fault16.csv", &["fault:16:1.0:1.083"], &[1.0, 1.083], 10.0, &[]);
+    check_against(
+        "ieee39_fault16.csv",
+        &["fault:16:1.0:1.083"],
+        &[1.0, 1.083],
+        10.0,
+        &[],
+    );
 }
 
 #[test]
@@ -101,5 +108,62 @@ fn n2_trip_matches_andes() {
         &[1.0],
         20.0,
         &[],
+    );
+}
+
+#[test]
+fn fault4_matches_andes() {
+    check_against(
+        "ieee39_fault4.csv",
+        &["fault:4:1.0:1.1"],
+        &[1.0, 1.1],
+        5.0,
+        &[],
+    );
+}
+
+#[test]
+fn generator_trip_matches_andes() {
+    // The tripped machine's own columns are frozen and meaningless in both tools.
+    check_against(
+        "ieee39_gentrip38.csv",
+        &["gentrip:38:1.0"],
+        &[1.0],
+        10.0,
+        &["38"],
+    );
+}
+
+#[test]
+fn island_split_keeps_both_halves_running() {
+    // Opening 26–28 and 26–29 islands buses 28, 29 and 38 with machine 38.
+    let traj = run_with(
+        &["trip:26-28:1.0", "trip:26-29:1.0"],
+        10.0,
+        &DynamicOptions {
+            swing: SwingForm::Torque,
+        },
+    );
+    let r = Trajectory::read_csv(
+        &repo().join("tests/data/reference/andes/ieee39_split_26-28_26-29.csv"),
+    )
+    .unwrap();
+    // Angles of the islanded machine drift apart from the main island's: compare them
+    // over the main island, and the island's own speed separately.
+    let cmp = compare(&r, &traj, &[1.0], 2.5 / 120.0, &["38"]);
+    eprintln!("split: {cmp}");
+    assert!(cmp.within(1e-4, 0.005, 0.02), "split: {cmp}");
+    let island = compare(
+        &r,
+        &traj,
+        &[1.0],
+        2.5 / 120.0,
+        &["30", "31", "32", "33", "34", "35", "36", "37", "39"],
+    );
+    assert!(island.omega.0 < 1e-4, "island ω: {island}");
+    let w38 = traj.column_index("omega_38").unwrap();
+    assert!(
+        traj.values[(traj.len() - 1) * traj.names.len() + w38] > 1.005,
+        "island over-speeds"
     );
 }

@@ -220,9 +220,11 @@ pub fn compare(
         })
         .collect();
     cmp.points = keep.len();
+    // Machine ID 1 may or may not be spelled out (`omega_23` vs `omega_23_1`).
     let find = |name: &str| {
         ours.column_index(name)
             .or_else(|| ours.column_index(&format!("{name}_1")))
+            .or_else(|| name.strip_suffix("_1").and_then(|n| ours.column_index(n)))
     };
     let mut machines = Vec::new();
     for (c, name) in reference.names.iter().enumerate() {
