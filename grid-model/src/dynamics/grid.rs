@@ -183,6 +183,11 @@ impl GridDae {
         &self.ybus
     }
 
+    /// (from, to) bus indices of branch `k`.
+    pub fn branch_ends(&self, k: usize) -> (usize, usize) {
+        self.ends[k]
+    }
+
     /// Counter bumped on every status change.
     pub fn generation(&self) -> u64 {
         self.generation

@@ -4,6 +4,7 @@ pub mod device;
 pub mod build;
 pub mod event;
 pub mod grid;
+pub mod measure;
 pub mod registry;
 pub mod sim;
 pub mod models;
