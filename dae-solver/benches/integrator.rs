@@ -93,7 +93,7 @@ fn newton_matrix(n_bus: usize, every: usize) -> (CscPattern, Vec<f64>) {
         }
     }
     pairs.extend((0..nx).map(|i| (i, i)));
-    vals.extend(std::iter::repeat(1.0).take(nx));
+    vals.extend(std::iter::repeat_n(1.0, nx));
     let (pattern, slots) = CscPattern::from_pairs(n, &pairs).expect("pattern");
     let mut csc = vec![0.0; pattern.nnz()];
     for (k, &sl) in slots.iter().enumerate() {

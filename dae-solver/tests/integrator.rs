@@ -81,13 +81,8 @@ fn van_der_pol_matches_rk4_reference() {
     let p = VanDerPol { mu: 2.0 };
     let reference = p.reference(3.0);
     let s = run(&p, tight(Options::default()), p.initial_state(), 3.0, 1e-3);
-    for i in 0..2 {
-        assert!(
-            (s.x[i] - reference[i]).abs() < 2e-5,
-            "x{i}: {} vs {}",
-            s.x[i],
-            reference[i]
-        );
+    for (i, (x, r)) in s.x.iter().zip(&reference).enumerate() {
+        assert!((x - r).abs() < 2e-5, "x{i}: {x} vs {r}");
     }
     // The algebraic unknown is consistent with the differential ones.
     let y = p.mu * (1.0 - s.x[0] * s.x[0]) * s.x[1] - s.x[0];
@@ -160,11 +155,12 @@ fn algebraic_event_matches_analytic_solution() {
     integ.reinitialize(&p, &mut s).unwrap();
     integ.advance_to(&p, &mut s, t_e, h).unwrap();
     assert_eq!(s.t, t_e, "stops exactly at the event");
-    let x_e = 1.0 - (-t_e as f64).exp();
+    let x_e = 1.0 - f64::exp(-t_e);
     assert!((s.x[0] - x_e).abs() < 1e-7);
     p.e[0] = 2.0;
+    let x_before = s.x[0];
     integ.reinitialize(&p, &mut s).unwrap();
-    assert_eq!(s.x[0], s.x[0], "x held fixed");
+    assert_eq!(s.x[0], x_before, "x held fixed");
     assert!(
         (s.y[0] + 2.0).abs() < 1e-12,
         "y jumps to the new algebraic solution"

@@ -53,8 +53,8 @@ proptest! {
         let (a, b) = (m.view((0, 0), (nx, nx)), m.view((0, nx), (nx, ny)));
         let (c, d) = (m.view((nx, 0), (ny, nx)), m.view((nx, nx), (ny, ny)));
         let d_inv = d.clone_owned().try_inverse().expect("D is diagonally dominant");
-        let ar = a - &b * &d_inv * c;
-        let br = -(&b * &d_inv * DVector::from_column_slice(&p.e));
+        let ar = a - b * &d_inv * c;
+        let br = -(b * &d_inv * DVector::from_column_slice(&p.e));
         // x(t) = e^{Ar t}(x0 − x_ss) + x_ss with x_ss = −Ar⁻¹ br.
         let x_ss = -ar.clone().try_inverse().expect("Ar is stable") * &br;
         let (t_end, h) = (1.0, 0.01);
