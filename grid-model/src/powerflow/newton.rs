@@ -423,7 +423,7 @@ impl NewtonSolver {
                 return Err(GridError::PowerFlowDiverged {
                     iterations: *iterations,
                     max_mismatch: worst,
-                    worst_bus: data_bus_number(ybus, at, data),
+                    worst_bus: data.number.get(at).copied().unwrap_or(0),
                 });
             }
             self.stamp(ybus, data, vm);
@@ -455,11 +455,6 @@ impl NewtonSolver {
             *iterations += 1;
         }
     }
-}
-
-/// External number of bus index `b` (the solver only holds indices).
-fn data_bus_number(_ybus: &Ybus, b: usize, data: &BusData) -> u32 {
-    data.number.get(b).copied().unwrap_or(0)
 }
 
 /// Builds the solution: voltages, and machine outputs by MATPOWER's `pfsoln` rules.
