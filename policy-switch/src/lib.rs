@@ -1,0 +1,29 @@
+//! policy-switch: the MDP simulator over the protected grid simulation, reward and value
+//! (paper Eq. 4–5), base-policy rollouts, the policy-switching engine (Eq. 3) and the full
+//! enumeration of policy sequences (Table 2).
+//!
+//! A [`World`] holds what is fixed (case, model, relays, policy set, settings); a
+//! [`Worker`] holds one simulation and its relays and is reused across stages; an
+//! [`MdpState`] is a snapshot of everything that evolves. Rollouts run in parallel with
+//! rayon, one worker per thread, and faer runs sequentially inside each.
+#![deny(missing_docs)]
+
+mod enumerate;
+mod error;
+mod experiment;
+mod mdp;
+mod reward;
+mod rollout;
+mod switching;
+mod timeline;
+
+pub use enumerate::{enumerate, Cell, Sequence};
+pub use error::SwitchError;
+pub use experiment::{run_experiments, EnumeratedSequence, Experiment, Report, StageRow};
+pub use mdp::{
+    Exogenous, MdpConfig, MdpState, StageRecord, Step, StreamKey, Worker, World, WorldSpec,
+};
+pub use reward::{stage_reward, terminal_reward, value, ValueKind};
+pub use rollout::{estimate, rollout, Estimate, Rollout};
+pub use switching::{argmax, switch, DecisionRecord, SwitchConfig, SwitchRun};
+pub use timeline::{replay, TimelinePoint};

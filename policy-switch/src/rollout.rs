@@ -1,0 +1,129 @@
+//! Base-policy rollouts and value estimates: a policy applies its action at every dispatch
+//! time until the horizon, until the band holds ("not needed" in the paper's Table 2), or
+//! until it has no action left.
+
+use rayon::prelude::*;
+
+use crate::error::SwitchError;
+use crate::mdp::{MdpState, StageRecord, Step, StreamKey, Worker, World};
+
+/// One rollout of one policy.
+#[derive(Debug, Clone)]
+pub struct Rollout {
+    /// Stages simulated.
+    pub stages: Vec<StageRecord>,
+    /// Its value (see [`crate::ValueKind`]).
+    pub value: f64,
+    /// Whether the policy could act at the first dispatch time.
+    pub admissible: bool,
+}
+
+/// Runs policy `p` from `s0` to the horizon.
+pub fn rollout(
+    world: &World,
+    w: &mut Worker,
+    s0: &MdpState,
+    p: usize,
+    stream: Option<StreamKey>,
+) -> Result<Rollout, SwitchError> {
+    let mut stages = Vec::new();
+    let mut s = s0.clone();
+    let mut admissible = true;
+    while s.stage < world.config().stages {
+        match world.step(w, &s, p, stream)? {
+            Step::Advanced(next, record) => {
+                stages.push(record);
+                s = *next;
+            }
+            Step::Unavailable => {
+                admissible &= !stages.is_empty();
+                break;
+            }
+            Step::NotNeeded | Step::Collapsed => break,
+        }
+    }
+    let value = world.value_of(s0, &stages);
+    Ok(Rollout {
+        stages,
+        value,
+        admissible,
+    })
+}
+
+/// The estimate of one policy's value from a state.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Estimate {
+    /// Policy name.
+    pub policy: String,
+    /// Mean rollout value (NaN when inadmissible).
+    pub mean: f64,
+    /// Sample standard deviation of the rollout values (0 for one rollout).
+    pub std: f64,
+    /// Rollouts used.
+    pub rollouts: usize,
+    /// Whether the policy can act in this state.
+    pub admissible: bool,
+}
+
+/// Estimates every policy in `policies` from `s` with `m` rollouts each, in parallel.
+/// Rollout `r` of every policy uses the stream `(seed, r)`: common random numbers. Without
+/// exogenous randomness the process is deterministic and one rollout per policy is exact.
+pub fn estimate(
+    world: &World,
+    s: &MdpState,
+    policies: &[usize],
+    m: usize,
+    seed: u64,
+) -> Result<Vec<Estimate>, SwitchError> {
+    let stochastic = world.config().exogenous.is_on();
+    let m = if stochastic { m.max(1) } else { 1 };
+    let tasks: Vec<(usize, usize)> = policies
+        .iter()
+        .flat_map(|&p| (0..m).map(move |r| (p, r)))
+        .collect();
+    let results: Vec<Result<Rollout, SwitchError>> = tasks
+        .par_iter()
+        .map_init(
+            || world.worker(),
+            |w, &(p, r)| {
+                let w = w.as_mut().map_err(|e| SwitchError::Config(e.to_string()))?;
+                let key = stochastic.then_some(StreamKey {
+                    seed,
+                    rollout: r as u64,
+                });
+                rollout(world, w, s, p, key)
+            },
+        )
+        .collect();
+    let mut results = results.into_iter();
+    let mut out = Vec::with_capacity(policies.len());
+    for &p in policies {
+        let mut values = Vec::with_capacity(m);
+        let mut admissible = true;
+        for r in results.by_ref().take(m) {
+            let r = r?;
+            admissible &= r.admissible;
+            values.push(r.value);
+        }
+        let (mean, std) = mean_std(&values);
+        out.push(Estimate {
+            policy: world.policies()[p].name(),
+            mean: if admissible { mean } else { f64::NAN },
+            std,
+            rollouts: m,
+            admissible,
+        });
+    }
+    Ok(out)
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = if v.len() > 1 {
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
+    } else {
+        0.0
+    };
+    (mean, var.sqrt())
+}

@@ -1,0 +1,141 @@
+//! Policy switching (paper Eq. 3): at every dispatch time, estimate each base policy's
+//! value from the current state and act like the best one for one interval.
+
+use crate::error::SwitchError;
+use crate::mdp::{MdpState, StageRecord, Step, StreamKey, Worker, World};
+use crate::rollout::{estimate, Estimate};
+
+/// Rollout settings of the switching engine.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SwitchConfig {
+    /// Rollouts per policy and decision (used only when the MDP is stochastic).
+    pub rollouts: usize,
+    /// Seed of every random stream.
+    pub seed: u64,
+}
+
+impl Default for SwitchConfig {
+    fn default() -> Self {
+        SwitchConfig {
+            rollouts: 8,
+            seed: 1,
+        }
+    }
+}
+
+/// One decision of the engine.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DecisionRecord {
+    /// Dispatch time, s.
+    pub t: f64,
+    /// Stage index (0-based).
+    pub stage: usize,
+    /// The estimates, in policy-set order.
+    pub estimates: Vec<Estimate>,
+    /// The chosen policy (`None`: none admissible).
+    pub chosen: Option<String>,
+}
+
+/// The trajectory the engine produced.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SwitchRun {
+    /// Policies applied, one per stage.
+    pub path: Vec<String>,
+    /// The stages as they happened.
+    pub stages: Vec<StageRecord>,
+    /// Every decision with its estimates.
+    pub decisions: Vec<DecisionRecord>,
+    /// Value of the trajectory.
+    pub value: f64,
+}
+
+/// Seed of the rollouts of decision `stage`, distinct from the real trajectory's streams.
+fn decision_seed(seed: u64, stage: usize) -> u64 {
+    seed.wrapping_add(0xA076_1D64_78BD_642F_u64.wrapping_mul(stage as u64 + 1))
+}
+
+/// Runs policy switching over the policies `set` (indices into the world's policy list)
+/// from `s0` to the horizon. The "real" system draws its exogenous effects from stream
+/// `u64::MAX` of the seed, which no rollout uses.
+pub fn switch(
+    world: &World,
+    w: &mut Worker,
+    s0: &MdpState,
+    set: &[usize],
+    cfg: &SwitchConfig,
+) -> Result<SwitchRun, SwitchError> {
+    let real = StreamKey {
+        seed: cfg.seed,
+        rollout: u64::MAX,
+    };
+    let mut s = s0.clone();
+    let mut run = SwitchRun {
+        path: Vec::new(),
+        stages: Vec::new(),
+        decisions: Vec::new(),
+        value: 0.0,
+    };
+    while s.stage < world.config().stages && !s.outcome.band_ok && !s.outcome.collapsed {
+        let estimates = estimate(
+            world,
+            &s,
+            set,
+            cfg.rollouts,
+            decision_seed(cfg.seed, s.stage),
+        )?;
+        let best = argmax(&estimates);
+        run.decisions.push(DecisionRecord {
+            t: s.outcome.t,
+            stage: s.stage,
+            chosen: best.map(|k| estimates[k].policy.clone()),
+            estimates,
+        });
+        let Some(k) = best else { break };
+        match world.step(w, &s, set[k], Some(real))? {
+            Step::Advanced(next, record) => {
+                run.path.push(record.policy.clone());
+                run.stages.push(record);
+                s = *next;
+            }
+            Step::NotNeeded | Step::Unavailable | Step::Collapsed => break,
+        }
+    }
+    run.value = world.value_of(s0, &run.stages);
+    Ok(run)
+}
+
+/// Index of the admissible estimate with the largest mean (the first on ties).
+pub fn argmax(estimates: &[Estimate]) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (k, e) in estimates.iter().enumerate() {
+        if e.admissible && best.is_none_or(|b| e.mean > estimates[b].mean) {
+            best = Some(k);
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn est(mean: f64, admissible: bool) -> Estimate {
+        Estimate {
+            policy: String::new(),
+            mean,
+            std: 0.0,
+            rollouts: 1,
+            admissible,
+        }
+    }
+
+    #[test]
+    fn argmax_skips_inadmissible_and_keeps_the_first_tie() {
+        assert_eq!(
+            argmax(&[est(0.3, true), est(0.9, false), est(0.5, true)]),
+            Some(2)
+        );
+        assert_eq!(argmax(&[est(0.5, true), est(0.5, true)]), Some(0));
+        assert_eq!(argmax(&[est(0.5, false)]), None);
+    }
+}

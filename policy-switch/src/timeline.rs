@@ -1,0 +1,58 @@
+//! Replaying a policy path on the relay grid to record what happened over time (for plots
+//! and reports): voltage envelope of the energised buses and served load.
+
+use crate::error::SwitchError;
+use crate::mdp::{MdpState, Step, World};
+
+/// One sample of a replayed trajectory.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TimelinePoint {
+    /// Time, s.
+    pub t: f64,
+    /// Lowest energised-bus voltage, pu.
+    pub v_min: f64,
+    /// Highest energised-bus voltage, pu.
+    pub v_max: f64,
+    /// Served load, MVA.
+    pub served_mva: f64,
+    /// Stage index the point belongs to.
+    pub stage: usize,
+}
+
+/// Replays `path` (policy indices) from `s0`, sampling every relay interval. Exogenous
+/// effects are off, so the replay is the deterministic trajectory of the path.
+pub fn replay(
+    world: &World,
+    s0: &MdpState,
+    path: &[usize],
+) -> Result<Vec<TimelinePoint>, SwitchError> {
+    let mut w = world.worker()?;
+    let mut points = vec![point(&s0.outcome, 0)];
+    let mut s = s0.clone();
+    for (k, &p) in path.iter().enumerate() {
+        let mut stage_points = Vec::new();
+        let step = world.step_observed(
+            &mut w,
+            &s,
+            p,
+            None,
+            Some(|o: &relays::Outcome| stage_points.push(point(o, k))),
+        )?;
+        points.extend(stage_points);
+        match step {
+            Step::Advanced(next, _) => s = *next,
+            _ => break,
+        }
+    }
+    Ok(points)
+}
+
+fn point(o: &relays::Outcome, stage: usize) -> TimelinePoint {
+    TimelinePoint {
+        t: o.t,
+        v_min: if o.v_min.is_finite() { o.v_min } else { 0.0 },
+        v_max: if o.v_max.is_finite() { o.v_max } else { 0.0 },
+        served_mva: if o.collapsed { 0.0 } else { o.served_mva },
+        stage,
+    }
+}
