@@ -20,6 +20,14 @@ pub enum Command {
     Pf(PfArgs),
     /// Run a time-domain simulation of a case with DYR dynamics through a list of events.
     Simulate(SimulateArgs),
+    /// Reproduce the paper's Tables 1 and 2 on the embedded IEEE 39 (N-2 of 19–20 and 2–25).
+    Reproduce(ReproduceArgs),
+    /// Run policy switching on any case and contingency.
+    Switch(SwitchArgs),
+    /// Compute (or validate) the islanding levels of a case and write the cut sets.
+    Islands(crate::cmd::islands::IslandsArgs),
+    /// Compute N-1-secure branch limits (worst flow over all N-1 outages plus a margin).
+    N1Limits(crate::cmd::n1_limits::N1LimitsArgs),
 }
 
 /// Arguments of `gridswitch simulate`.
@@ -103,4 +111,75 @@ pub enum Format {
     Text,
     /// JSON on one document.
     Json,
+}
+
+/// Settings of the policy-switching engine shared by `reproduce` and `switch`.
+#[derive(Debug, clap::Args)]
+pub struct EngineArgs {
+    /// Value definition: `terminal` (the paper's tables) or `sum` (Eq. 4–5 literally).
+    #[arg(long, value_enum, default_value_t = ValueArg::Terminal)]
+    pub value: ValueArg,
+    /// Rollouts per policy and decision (used when the process is stochastic).
+    #[arg(long, default_value_t = 8)]
+    pub rollouts: usize,
+    /// Seed of every random stream.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Relative standard deviation of per-stage load noise (0 = deterministic).
+    #[arg(long, default_value_t = 0.0)]
+    pub load_noise: f64,
+    /// Dispatch interval, s.
+    #[arg(long, default_value_t = 5.0)]
+    pub dispatch: f64,
+    /// Number of dispatch stages in the horizon.
+    #[arg(long, default_value_t = 3)]
+    pub stages: usize,
+    /// Margin of the N-1-secure line limits.
+    #[arg(long, default_value_t = 0.10)]
+    pub margin: f64,
+    /// L_total of Eq. 4 in MVA (default: the case's total |S| of the loads).
+    #[arg(long)]
+    pub l_total: Option<f64>,
+}
+
+/// Value definitions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ValueArg {
+    /// `L_T/(2 L_total) + B_T/2` at the final stage.
+    Terminal,
+    /// `Σ_t (L_t − L_{t−1})/(2 L_total) + B_t/2`.
+    Sum,
+}
+
+/// Arguments of `gridswitch reproduce`.
+#[derive(Debug, clap::Args)]
+pub struct ReproduceArgs {
+    /// Report directory (default `gridswitch-report/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Engine settings.
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// Arguments of `gridswitch switch`.
+#[derive(Debug, clap::Args)]
+pub struct SwitchArgs {
+    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
+    pub case: PathBuf,
+    /// Dynamic data (PSS/E `.dyr`).
+    #[arg(long)]
+    pub dyr: PathBuf,
+    /// Contingency events (as for `simulate`). Repeatable.
+    #[arg(long, value_parser = parse_event)]
+    pub event: Vec<grid_model::dynamics::event::EventSpec>,
+    /// Policy set, e.g. `I,LS` or `I,LS,LS(0.2),noop`.
+    #[arg(long, default_value = "I,LS")]
+    pub policies: String,
+    /// Report directory (default `gridswitch-switch/`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Engine settings.
+    #[command(flatten)]
+    pub engine: EngineArgs,
 }

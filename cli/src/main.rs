@@ -22,6 +22,10 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Pf(a) => cmd::pf::run(&a),
         Command::Simulate(a) => cmd::simulate::run(&a),
+        Command::Reproduce(a) => cmd::reproduce::run_reproduce(&a),
+        Command::Switch(a) => cmd::reproduce::run_switch(&a),
+        Command::Islands(a) => cmd::islands::run(&a),
+        Command::N1Limits(a) => cmd::n1_limits::run(&a),
     };
     match result {
         Ok(cmd::Outcome::Success) => ExitCode::SUCCESS,

@@ -1,6 +1,9 @@
 //! One module per subcommand.
 
+pub mod islands;
+pub mod n1_limits;
 pub mod pf;
+pub mod reproduce;
 pub mod simulate;
 
 /// How a command ended when it did not fail outright.
