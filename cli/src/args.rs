@@ -140,6 +140,9 @@ pub struct EngineArgs {
     /// L_total of Eq. 4 in MVA (default: the case's total |S| of the loads).
     #[arg(long)]
     pub l_total: Option<f64>,
+    /// Relay settings TOML (default: the documented defaults, docs/relays.md).
+    #[arg(long)]
+    pub relays: Option<PathBuf>,
 }
 
 /// Value definitions.

@@ -18,8 +18,13 @@ pub enum Cell {
         policy: String,
     },
     /// The policy had no action left (the paper's `I*`), or an earlier stage ended the
-    /// sequence (unavailable policy or collapse).
+    /// sequence that way.
     Unavailable {
+        /// Policy of this position.
+        policy: String,
+    },
+    /// The system had already collapsed or blacked out: nothing left to act on.
+    Ended {
         /// Policy of this position.
         policy: String,
     },
@@ -30,7 +35,9 @@ impl Cell {
     pub fn policy(&self) -> &str {
         match self {
             Cell::Ran(r) => &r.policy,
-            Cell::NotNeeded { policy } | Cell::Unavailable { policy } => policy,
+            Cell::NotNeeded { policy } | Cell::Unavailable { policy } | Cell::Ended { policy } => {
+                policy
+            }
         }
     }
 }
@@ -134,11 +141,36 @@ fn expand(
             }
             Step::NotNeeded => {
                 prefix.push(Cell::NotNeeded { policy: name });
-                fill(world, set, depth - 1, true, prefix, out);
+                fill(
+                    world,
+                    set,
+                    depth - 1,
+                    |policy| Cell::NotNeeded { policy },
+                    prefix,
+                    out,
+                );
             }
-            Step::Unavailable | Step::Collapsed => {
+            Step::Unavailable => {
                 prefix.push(Cell::Unavailable { policy: name });
-                fill(world, set, depth - 1, false, prefix, out);
+                fill(
+                    world,
+                    set,
+                    depth - 1,
+                    |policy| Cell::Unavailable { policy },
+                    prefix,
+                    out,
+                );
+            }
+            Step::Collapsed => {
+                prefix.push(Cell::Ended { policy: name });
+                fill(
+                    world,
+                    set,
+                    depth - 1,
+                    |policy| Cell::Ended { policy },
+                    prefix,
+                    out,
+                );
             }
         }
         prefix.pop();
@@ -151,7 +183,7 @@ fn fill(
     world: &World,
     set: &[usize],
     depth: usize,
-    not_needed: bool,
+    cell: fn(String) -> Cell,
     prefix: &mut Vec<Cell>,
     out: &mut Vec<Vec<Cell>>,
 ) {
@@ -160,13 +192,8 @@ fn fill(
         return;
     }
     for &p in set {
-        let policy = world.policies()[p].name();
-        prefix.push(if not_needed {
-            Cell::NotNeeded { policy }
-        } else {
-            Cell::Unavailable { policy }
-        });
-        fill(world, set, depth - 1, not_needed, prefix, out);
+        prefix.push(cell(world.policies()[p].name()));
+        fill(world, set, depth - 1, cell, prefix, out);
         prefix.pop();
     }
 }

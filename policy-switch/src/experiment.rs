@@ -29,7 +29,7 @@ pub struct Experiment {
 pub struct StageRow {
     /// Policy of this stage.
     pub policy: String,
-    /// `ran`, `not_needed` or `unavailable`.
+    /// `ran`, `not_needed`, `unavailable` or `ended` (after a blackout or collapse).
     pub status: &'static str,
     /// Operational load at the end of the stage, MVA.
     pub operational_load_mva: Option<f64>,
@@ -177,21 +177,23 @@ fn table_row(kind: ValueKind, s: &Sequence) -> EnumeratedSequence {
                 full_loads_lost: Some(r.outcome.full_loads_lost),
                 lines_lost: Some(r.outcome.lines_lost + r.outcome.transformers_lost),
             },
-            Cell::NotNeeded { policy } | Cell::Unavailable { policy } => StageRow {
-                policy: policy.clone(),
-                status: if matches!(c, Cell::NotNeeded { .. }) {
-                    "not_needed"
-                } else {
-                    "unavailable"
-                },
-                operational_load_mva: None,
-                saved: None,
-                reward: None,
-                buses_lost: None,
-                generators_lost: None,
-                full_loads_lost: None,
-                lines_lost: None,
-            },
+            Cell::NotNeeded { policy } | Cell::Unavailable { policy } | Cell::Ended { policy } => {
+                StageRow {
+                    policy: policy.clone(),
+                    status: match c {
+                        Cell::NotNeeded { .. } => "not_needed",
+                        Cell::Unavailable { .. } => "unavailable",
+                        _ => "ended",
+                    },
+                    operational_load_mva: None,
+                    saved: None,
+                    reward: None,
+                    buses_lost: None,
+                    generators_lost: None,
+                    full_loads_lost: None,
+                    lines_lost: None,
+                }
+            }
         })
         .collect();
     EnumeratedSequence {

@@ -136,7 +136,7 @@ pub enum Step {
     NotNeeded,
     /// The policy has no action left (e.g. no further islanding level).
     Unavailable,
-    /// The state is a numerical collapse: nothing can act any more.
+    /// The state is a numerical collapse or a blackout: nothing can act any more.
     Collapsed,
     /// The stage ran.
     Advanced(Box<MdpState>, StageRecord),
@@ -332,7 +332,7 @@ impl World {
         stream: Option<StreamKey>,
         mut observe: Option<F>,
     ) -> Result<Step, SwitchError> {
-        if s.outcome.collapsed {
+        if s.outcome.collapsed || s.served_mva() <= 0.0 {
             return Ok(Step::Collapsed);
         }
         if s.outcome.band_ok {

@@ -84,6 +84,13 @@ pub fn run_switch(args: &SwitchArgs) -> anyhow::Result<Outcome> {
     )
 }
 
+fn relay_settings(engine: &EngineArgs) -> anyhow::Result<relays::Settings> {
+    let Some(path) = &engine.relays else {
+        return Ok(relays::Settings::default());
+    };
+    relays::Settings::read(path).with_context(|| format!("relay settings {}", path.display()))
+}
+
 fn progress(msg: &str, t0: Instant) {
     eprintln!("[{:7.2} s] {msg}", t0.elapsed().as_secs_f64());
 }
@@ -132,7 +139,7 @@ fn run_engine(
         dyn_data: Some(dyn_data),
         built,
         sim_opts: SimOptions::default(),
-        relays: relays::Settings::default(),
+        relays: relay_settings(engine)?,
         limits: Some(limits),
         policies,
         contingency,
@@ -202,6 +209,7 @@ fn print_tables(r: &Report) {
                         st.lines_lost.unwrap_or(0)
                     ),
                     ("not_needed", ..) => format!("{}**", st.policy),
+                    ("ended", ..) => "-".to_string(),
                     _ => format!("{}*", st.policy),
                 },
             )
@@ -261,7 +269,7 @@ fn write_outputs(
             e.policies.join(", "),
             e.path.join(" → ")
         );
-        let file = format!("experiment{}.svg", k + 1);
+        let file = format!("experiment{}.png", k + 1);
         save(
             &out.join(&file),
             &TrajectoryFigure {
@@ -291,14 +299,14 @@ fn write_outputs(
         }
         if traj.len() > 0 {
             save(
-                &out.join("decisions.svg"),
+                &out.join("decisions.png"),
                 &TrajectoryFigure {
                     traj: &traj,
                     title: "Policy-switching decisions: estimated value per policy at each dispatch time",
                     panels: vec![Panel { title: "Estimates", y_label: "V̂", prefix: "V̂" }],
                 },
             )?;
-            md.push_str("\n![decisions](decisions.svg)\n");
+            md.push_str("\n![decisions](decisions.png)\n");
         }
     }
     std::fs::write(out.join("report.md"), md)?;
@@ -358,7 +366,7 @@ fn markdown(r: &Report) -> String {
         }
     }
     s.push_str(
-        "\n`**` not needed (band holds), `*` no action available (no further islanding level).\n\n",
+        "\n`**` not needed (band holds), `*` no action available (no further islanding level), (ended) the system had already blacked out or collapsed.\n\n",
     );
     s.push_str(&format!(
         "Theorem 1 (experiment over the whole set ≥ every single-policy experiment): **{}**. \
