@@ -90,27 +90,31 @@ fn ieee39_two_halves_then_four_balanced() {
     assert_eq!(levels.levels[0].parts.len(), 2);
     assert_eq!(levels.levels[1].parts.len(), 4);
     check_structure(&case, &levels);
-    let all: Vec<usize> = (0..case.buses.len()).collect();
-    let total = total_load_mw(&case, &all);
     let lv1 = &levels.levels[0];
     for (part, imb) in lv1.parts.iter().zip(&lv1.imbalance_mw) {
-        assert!(
-            imb.abs() <= opts.max_imbalance_fraction * total + 1e-6,
-            "{imb}"
-        );
+        let size = total_load_mw(&case, part) + imb.max(0.0);
+        let bound = opts.max_imbalance_fraction * size;
+        assert!(imb.abs() <= bound + 1e-6, "{imb} > {bound}");
         assert!(part.len() as f64 >= opts.min_share * 39.0);
     }
     let lv2 = &levels.levels[1];
     for (part, imb) in lv2.parts.iter().zip(&lv2.imbalance_mw) {
-        let (parent, parent_imb) = lv1
+        let (_, parent_imb) = lv1
             .parts
             .iter()
             .zip(&lv1.imbalance_mw)
             .find(|(p, _)| p.contains(&part[0]))
             .unwrap();
-        let bound = opts.max_imbalance_fraction * total_load_mw(&case, parent) + parent_imb.abs();
+        let size = total_load_mw(&case, part) + imb.max(0.0);
+        let bound = opts.max_imbalance_fraction * size + parent_imb.abs() / 2.0;
         assert!(imb.abs() <= bound + 1e-6, "{imb} > {bound}");
     }
+    // As in the paper, a third level is not viable (I*) even when asked for.
+    let more = IslandingOptions {
+        max_levels: 4,
+        ..Default::default()
+    };
+    assert_eq!(IslandingLevels::compute(&case, &more).unwrap(), levels);
     // The summary names every island with external numbers.
     let s = levels.summary(&case);
     assert!(s.contains("level 2: 4 islands"), "{s}");

@@ -22,22 +22,30 @@ struct Split {
     count: [usize; 2],
     machines: [u32; 2],
     inj: [f64; 2],
+    load: [f64; 2],
     cut: f64,
 }
 
 /// Limits of a split, from the parent part.
 #[derive(Debug, Clone, Copy)]
 struct Limits {
-    bound_mw: f64,
+    /// Allowed |imbalance| per MW of a side's own load (or generation, if larger).
+    frac: f64,
+    /// Allowance from the parent's own imbalance, MW (half to each side).
+    shared_mw: f64,
     min_count: usize,
     mw_per_bus: f64,
 }
 
 impl Limits {
-    fn cost(&self, cut: f64, inj: [f64; 2], count: [usize; 2]) -> f64 {
-        let over = |x: f64| (x.abs() - self.bound_mw).max(0.0);
+    fn cost(&self, cut: f64, inj: [f64; 2], load: [f64; 2], count: [usize; 2]) -> f64 {
+        // A side's size is the larger of its load and its generation (≈ load + surplus).
+        let over =
+            |x: f64, l: f64| (x.abs() - self.frac * (l + x.max(0.0)) - self.shared_mw).max(0.0);
         let short = |c: usize| self.min_count.saturating_sub(c) as f64 * self.mw_per_bus;
-        cut + PENALTY * (over(inj[0]) + over(inj[1]) + short(count[0]) + short(count[1]))
+        let penalty =
+            over(inj[0], load[0]) + over(inj[1], load[1]) + short(count[0]) + short(count[1]);
+        cut + PENALTY * penalty
     }
 }
 
@@ -120,7 +128,8 @@ impl<'a> Bisector<'a> {
         let net_inj = Network::sum(&self.net.inj_mw, &self.part);
         let n = self.part.len();
         Limits {
-            bound_mw: self.opts.max_imbalance_fraction * load + net_inj.abs(),
+            frac: self.opts.max_imbalance_fraction,
+            shared_mw: net_inj.abs() / 2.0,
             min_count: ((self.opts.min_share * n as f64).ceil() as usize).max(1),
             mw_per_bus: load.max(1.0) / n as f64,
         }
@@ -133,7 +142,7 @@ impl<'a> Bisector<'a> {
         for (a, b) in self.seed_pairs() {
             let mut s = self.grow(a, b);
             self.refine(&mut s, &lim);
-            let feasible = lim.cost(s.cut, s.inj, s.count) <= s.cut + 1e-9;
+            let feasible = lim.cost(s.cut, s.inj, s.load, s.count) <= s.cut + 1e-9;
             if feasible && best.as_ref().is_none_or(|x| s.cut < x.cut - 1e-9) {
                 best = Some(s);
             }
@@ -208,6 +217,7 @@ impl<'a> Bisector<'a> {
             count: [0; 2],
             machines: [0; 2],
             inj: [0.0; 2],
+            load: [0.0; 2],
             cut: 0.0,
         };
         for &u in &self.part {
@@ -221,6 +231,7 @@ impl<'a> Bisector<'a> {
             s.count[k as usize] += 1;
             s.machines[k as usize] += self.net.machines[u];
             s.inj[k as usize] += self.net.inj_mw[u];
+            s.load[k as usize] += self.net.load_mw[u];
         }
         s.cut = self.cut_flow(&s.side);
         s
@@ -300,12 +311,15 @@ impl<'a> Bisector<'a> {
             return None;
         }
         let mut inj = s.inj;
+        let mut load = s.load;
         let mut count = s.count;
         inj[from] -= self.net.inj_mw[u];
         inj[to] += self.net.inj_mw[u];
+        load[from] -= self.net.load_mw[u];
+        load[to] += self.net.load_mw[u];
         count[from] -= 1;
         count[to] += 1;
-        Some(lim.cost(s.cut + self.cut_delta(s, u), inj, count))
+        Some(lim.cost(s.cut + self.cut_delta(s, u), inj, load, count))
     }
 
     fn apply_move(&self, s: &mut Split, u: usize) {
@@ -318,6 +332,8 @@ impl<'a> Bisector<'a> {
         s.machines[to] += self.net.machines[u];
         s.inj[from] -= self.net.inj_mw[u];
         s.inj[to] += self.net.inj_mw[u];
+        s.load[from] -= self.net.load_mw[u];
+        s.load[to] += self.net.load_mw[u];
     }
 
     /// Fiduccia–Mattheyses passes: move the best unlocked boundary bus (even uphill), lock
@@ -325,7 +341,7 @@ impl<'a> Bisector<'a> {
     fn refine(&mut self, s: &mut Split, lim: &Limits) {
         let mut locked = vec![false; self.net.n_bus()];
         for _ in 0..MAX_PASSES {
-            let start = lim.cost(s.cut, s.inj, s.count);
+            let start = lim.cost(s.cut, s.inj, s.load, s.count);
             let (mut best, mut best_len, mut moves) = (start, 0usize, Vec::new());
             locked.iter_mut().for_each(|l| *l = false);
             while moves.len() - best_len <= PATIENCE {
@@ -335,7 +351,7 @@ impl<'a> Bisector<'a> {
                 self.apply_move(s, u);
                 locked[u] = true;
                 moves.push(u);
-                let c = lim.cost(s.cut, s.inj, s.count);
+                let c = lim.cost(s.cut, s.inj, s.load, s.count);
                 if c < best - 1e-9 {
                     best = c;
                     best_len = moves.len();

@@ -32,8 +32,9 @@ use network::{dc_flows_mw, Network};
 pub struct IslandingOptions {
     /// Levels to compute at most. Default 2 (the paper's two levels).
     pub max_levels: usize,
-    /// Imbalance bound of a new part, as a fraction of its parent's load; the parent's own
-    /// imbalance is added on top, since the children share it. Default 0.15.
+    /// Imbalance bound of a new part, as a fraction of its own load (or generation, if
+    /// larger); half the parent's own
+    /// imbalance is added on top, since the two children share it. Default 0.15.
     pub max_imbalance_fraction: f64,
     /// Least share of the parent's buses each new part must hold ("split in half").
     /// Default 0.25.
@@ -166,7 +167,7 @@ impl IslandingLevels {
                     .map(|b| b.number.to_string())
                     .collect();
                 out.push_str(&format!(
-                    "  island {}: {} buses, {} machines, imbalance {:+.1} MW: {}\n",
+                    "  island {}: {} buses, {} machine(s), imbalance {:+.1} MW: {}\n",
                     p + 1,
                     part.len(),
                     part.iter()
