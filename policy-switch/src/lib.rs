@@ -12,9 +12,11 @@ mod enumerate;
 mod error;
 mod experiment;
 mod mdp;
+mod process;
 mod reward;
 mod rollout;
 mod switching;
+mod sweep;
 mod timeline;
 
 pub use enumerate::{enumerate, Cell, Sequence};
@@ -23,7 +25,13 @@ pub use experiment::{run_experiments, EnumeratedSequence, Experiment, Report, St
 pub use mdp::{
     Exogenous, MdpConfig, MdpState, StageRecord, Step, StreamKey, Worker, World, WorldSpec,
 };
+pub use process::Mdp;
 pub use reward::{stage_reward, terminal_reward, value, ValueKind};
 pub use rollout::{estimate, rollout, Estimate, Rollout};
 pub use switching::{argmax, switch, DecisionRecord, SwitchConfig, SwitchRun};
+pub use sweep::{
+    branch_id, contingency_list, merge_records, pending, read_records, run_contingency, run_sweep,
+    trip_events, Contingency, ContingencySet, ExperimentRecord, JsonlWriter, MergeCheck,
+    OutcomeType, Shard, SweepBase, SweepConfig, SweepError, SweepRecord,
+};
 pub use timeline::{replay, TimelinePoint};

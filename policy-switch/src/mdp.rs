@@ -75,7 +75,8 @@ pub struct StreamKey {
 }
 
 impl StreamKey {
-    fn rng(&self, stage: usize) -> ChaCha8Rng {
+    /// The generator for stage `stage` of this trajectory.
+    pub fn rng(&self, stage: usize) -> ChaCha8Rng {
         let mut rng = ChaCha8Rng::seed_from_u64(
             self.seed ^ (stage as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
         );
@@ -131,7 +132,7 @@ pub struct StageRecord {
 
 /// The result of offering a state to a policy.
 #[derive(Debug, Clone)]
-pub enum Step {
+pub enum Step<S = MdpState, R = StageRecord> {
     /// Every energised bus is inside the band: no remedial action needed.
     NotNeeded,
     /// The policy has no action left (e.g. no further islanding level).
@@ -139,7 +140,7 @@ pub enum Step {
     /// The state is a numerical collapse or a blackout: nothing can act any more.
     Collapsed,
     /// The stage ran.
-    Advanced(Box<MdpState>, StageRecord),
+    Advanced(Box<S>, R),
 }
 
 /// The fixed parts of an experiment: case, model, relays, policies and settings.

@@ -64,11 +64,12 @@ mod tests {
 
     #[test]
     fn table2_rewards_are_terminal_values() {
-        // Paper, Table 2, with L_total = 6501 MVA.
+        // Paper, Table 2, with L_total = 6501 MVA (printed to 3 decimals, some truncated:
+        // 5224/13002 = 0.4018 is printed 0.401).
         assert!((terminal_reward(4749.0, 6501.0, true) - 0.865).abs() < 5e-4);
         assert!((terminal_reward(3848.0, 6501.0, false) - 0.296).abs() < 5e-4);
         assert!((terminal_reward(2922.0, 6501.0, true) - 0.725).abs() < 5e-4);
-        assert!((terminal_reward(5224.0, 6501.0, false) - 0.401).abs() < 5e-4);
+        assert!((terminal_reward(5224.0, 6501.0, false) - 0.401).abs() < 1e-3);
     }
 
     #[test]

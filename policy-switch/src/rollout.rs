@@ -5,13 +5,14 @@
 use rayon::prelude::*;
 
 use crate::error::SwitchError;
-use crate::mdp::{MdpState, StageRecord, Step, StreamKey, Worker, World};
+use crate::mdp::{Step, StreamKey};
+use crate::process::Mdp;
 
 /// One rollout of one policy.
 #[derive(Debug, Clone)]
-pub struct Rollout {
+pub struct Rollout<R> {
     /// Stages simulated.
-    pub stages: Vec<StageRecord>,
+    pub stages: Vec<R>,
     /// Its value (see [`crate::ValueKind`]).
     pub value: f64,
     /// Whether the policy could act at the first dispatch time.
@@ -19,18 +20,18 @@ pub struct Rollout {
 }
 
 /// Runs policy `p` from `s0` to the horizon.
-pub fn rollout(
-    world: &World,
-    w: &mut Worker,
-    s0: &MdpState,
+pub fn rollout<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s0: &M::State,
     p: usize,
     stream: Option<StreamKey>,
-) -> Result<Rollout, SwitchError> {
+) -> Result<Rollout<M::Record>, SwitchError> {
     let mut stages = Vec::new();
     let mut s = s0.clone();
     let mut admissible = true;
-    while s.stage < world.config().stages {
-        match world.step(w, &s, p, stream)? {
+    while mdp.stage(&s) < mdp.horizon() {
+        match mdp.advance(w, &s, p, stream)? {
             Step::Advanced(next, record) => {
                 stages.push(record);
                 s = *next;
@@ -42,7 +43,7 @@ pub fn rollout(
             Step::NotNeeded | Step::Collapsed => break,
         }
     }
-    let value = world.value_of(s0, &stages);
+    let value = mdp.value(s0, &stages);
     Ok(Rollout {
         stages,
         value,
@@ -68,30 +69,30 @@ pub struct Estimate {
 /// Estimates every policy in `policies` from `s` with `m` rollouts each, in parallel.
 /// Rollout `r` of every policy uses the stream `(seed, r)`: common random numbers. Without
 /// exogenous randomness the process is deterministic and one rollout per policy is exact.
-pub fn estimate(
-    world: &World,
-    s: &MdpState,
+pub fn estimate<M: Mdp>(
+    mdp: &M,
+    s: &M::State,
     policies: &[usize],
     m: usize,
     seed: u64,
 ) -> Result<Vec<Estimate>, SwitchError> {
-    let stochastic = world.config().exogenous.is_on();
+    let stochastic = mdp.is_stochastic();
     let m = if stochastic { m.max(1) } else { 1 };
     let tasks: Vec<(usize, usize)> = policies
         .iter()
         .flat_map(|&p| (0..m).map(move |r| (p, r)))
         .collect();
-    let results: Vec<Result<Rollout, SwitchError>> = tasks
+    let results: Vec<Result<Rollout<M::Record>, SwitchError>> = tasks
         .par_iter()
         .map_init(
-            || world.worker(),
+            || mdp.new_worker(),
             |w, &(p, r)| {
                 let w = w.as_mut().map_err(|e| SwitchError::Config(e.to_string()))?;
                 let key = stochastic.then_some(StreamKey {
                     seed,
                     rollout: r as u64,
                 });
-                rollout(world, w, s, p, key)
+                rollout(mdp, w, s, p, key)
             },
         )
         .collect();
@@ -107,7 +108,7 @@ pub fn estimate(
         }
         let (mean, std) = mean_std(&values);
         out.push(Estimate {
-            policy: world.policies()[p].name(),
+            policy: mdp.policy_name(p),
             mean: if admissible { mean } else { f64::NAN },
             std,
             rollouts: m,

@@ -2,7 +2,8 @@
 //! value from the current state and act like the best one for one interval.
 
 use crate::error::SwitchError;
-use crate::mdp::{MdpState, StageRecord, Step, StreamKey, Worker, World};
+use crate::mdp::{Step, StreamKey};
+use crate::process::Mdp;
 use crate::rollout::{estimate, Estimate};
 
 /// Rollout settings of the switching engine.
@@ -38,11 +39,11 @@ pub struct DecisionRecord {
 
 /// The trajectory the engine produced.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct SwitchRun {
+pub struct SwitchRun<R = crate::mdp::StageRecord> {
     /// Policies applied, one per stage.
     pub path: Vec<String>,
     /// The stages as they happened.
-    pub stages: Vec<StageRecord>,
+    pub stages: Vec<R>,
     /// Every decision with its estimates.
     pub decisions: Vec<DecisionRecord>,
     /// Value of the trajectory.
@@ -57,13 +58,13 @@ fn decision_seed(seed: u64, stage: usize) -> u64 {
 /// Runs policy switching over the policies `set` (indices into the world's policy list)
 /// from `s0` to the horizon. The "real" system draws its exogenous effects from stream
 /// `u64::MAX` of the seed, which no rollout uses.
-pub fn switch(
-    world: &World,
-    w: &mut Worker,
-    s0: &MdpState,
+pub fn switch<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s0: &M::State,
     set: &[usize],
     cfg: &SwitchConfig,
-) -> Result<SwitchRun, SwitchError> {
+) -> Result<SwitchRun<M::Record>, SwitchError> {
     let real = StreamKey {
         seed: cfg.seed,
         rollout: u64::MAX,
@@ -75,32 +76,27 @@ pub fn switch(
         decisions: Vec::new(),
         value: 0.0,
     };
-    while s.stage < world.config().stages && !s.outcome.band_ok && !s.outcome.collapsed {
-        let estimates = estimate(
-            world,
-            &s,
-            set,
-            cfg.rollouts,
-            decision_seed(cfg.seed, s.stage),
-        )?;
+    while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
+        let stage = mdp.stage(&s);
+        let estimates = estimate(mdp, &s, set, cfg.rollouts, decision_seed(cfg.seed, stage))?;
         let best = argmax(&estimates);
         run.decisions.push(DecisionRecord {
-            t: s.outcome.t,
-            stage: s.stage,
+            t: mdp.time(&s),
+            stage,
             chosen: best.map(|k| estimates[k].policy.clone()),
             estimates,
         });
         let Some(k) = best else { break };
-        match world.step(w, &s, set[k], Some(real))? {
+        match mdp.advance(w, &s, set[k], Some(real))? {
             Step::Advanced(next, record) => {
-                run.path.push(record.policy.clone());
+                run.path.push(mdp.policy_name(set[k]));
                 run.stages.push(record);
                 s = *next;
             }
             Step::NotNeeded | Step::Unavailable | Step::Collapsed => break,
         }
     }
-    run.value = world.value_of(s0, &run.stages);
+    run.value = mdp.value(s0, &run.stages);
     Ok(run)
 }
 

@@ -8,15 +8,16 @@ use grid_model::dynamics::sim::SimOptions;
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
-use policy_switch::{run_experiments, MdpConfig, SwitchConfig, World, WorldSpec};
+use policy_switch::{
+    run_experiments, switch, Exogenous, MdpConfig, SwitchConfig, World, WorldSpec,
+};
 use ras_policies::{build_policies, IslandingLevels, IslandingOptions};
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-#[test]
-fn paper_n2_experiments() {
+fn world(config: MdpConfig) -> World {
     let case = read_raw(&repo().join("cases/ieee39/ieee39_paper.raw")).unwrap();
     let dyn_data = read_dyr(&repo().join("cases/ieee39/ieee39_paper.dyr"), &case).unwrap();
     let pf = solve_ac(&case, &PfOptions::default()).unwrap();
@@ -24,7 +25,7 @@ fn paper_n2_experiments() {
     let limits = relays::n1_limits(&case, 0.10, &PfOptions::default()).unwrap();
     let levels = Arc::new(IslandingLevels::compute(&case, &IslandingOptions::default()).unwrap());
     let policies = build_policies("I,LS", Some(&levels)).unwrap();
-    let world = World::new(WorldSpec {
+    World::new(WorldSpec {
         case: case.clone(),
         dyn_data: Some(dyn_data),
         built,
@@ -36,15 +37,19 @@ fn paper_n2_experiments() {
             "trip:19-20:1.0".parse().unwrap(),
             "trip:2-25:1.0".parse().unwrap(),
         ],
-        config: MdpConfig::default(),
+        config,
     })
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn paper_n2_experiments() {
+    let world = world(MdpConfig::default());
     let mut w = world.worker().unwrap();
     let s0 = world.initial_state(&mut w).unwrap();
     let Some(s0) = s0 else {
         panic!("the band never broke");
     };
-    eprintln!("first dispatch at {} s: {:?}", s0.outcome.t, s0.outcome);
     let report = run_experiments(
         &world,
         &s0,
@@ -52,49 +57,55 @@ fn paper_n2_experiments() {
         &SwitchConfig::default(),
     )
     .unwrap();
-    eprintln!("{}", serde_json::to_string_pretty(&report).unwrap());
     assert!(report.theorem1_holds);
+    assert_eq!(report.enumeration.len(), 8, "2 policies, 3 stages");
+    // Every tabled number comes from the simulation: the served load of a stage that ran is
+    // the relays' outcome, and its reward is the table formula of it.
+    for seq in &report.enumeration {
+        for st in seq.stages.iter().filter(|st| st.status == "ran") {
+            let (l, b, r) = (
+                st.operational_load_mva.unwrap(),
+                st.saved.unwrap(),
+                st.reward.unwrap(),
+            );
+            let expect = l / (2.0 * report.l_total_mva) + if b { 0.5 } else { 0.0 };
+            assert!((r - expect).abs() < 1e-12);
+        }
+    }
+    let whole = &report.experiments[2];
+    let best_single = report.experiments[..2]
+        .iter()
+        .map(|e| e.value)
+        .fold(f64::MIN, f64::max);
+    assert!(whole.value >= best_single);
 }
 
 #[test]
-#[ignore = "diagnostic"]
-fn paper_n2_event_log() {
-    let case = read_raw(&repo().join("cases/ieee39/ieee39_paper.raw")).unwrap();
-    let dyn_data = read_dyr(&repo().join("cases/ieee39/ieee39_paper.dyr"), &case).unwrap();
-    let pf = solve_ac(&case, &PfOptions::default()).unwrap();
-    let built = build(&case, &dyn_data, &pf, &DynamicOptions::default()).unwrap();
-    let limits = relays::n1_limits(&case, 0.10, &PfOptions::default()).unwrap();
-    let mut sim = grid_model::dynamics::sim::Simulation::new(
-        built.dae,
-        built.x0,
-        built.y0,
-        0.0,
-        SimOptions::default(),
-    )
-    .unwrap();
-    for e in ["trip:19-20:1.0", "trip:2-25:1.0"] {
-        let e: grid_model::dynamics::event::EventSpec = e.parse().unwrap();
-        sim.schedule(e.resolve(&case).unwrap());
-    }
-    let mut prot = relays::Protection::new(
-        &case,
-        &sim,
-        Some(&dyn_data),
-        &relays::Settings::default(),
-        Some(&limits),
-    )
-    .unwrap();
-    prot.run_until(&mut sim, 1.5, |e| eprintln!("{e:?}"))
-        .unwrap();
-    eprintln!("at 1.5: {:?}", prot.outcome(&sim));
-    let shed: Vec<_> = (0..case.loads.len())
-        .map(|k| grid_model::dynamics::event::ActionKind::LoadScale {
-            load: k,
-            scale: 0.9,
-        })
-        .collect();
-    sim.apply_now(&shed).unwrap();
-    prot.run_until(&mut sim, 6.5, |e| eprintln!("{e:?}"))
-        .unwrap();
-    eprintln!("at 6.5: {:?}", prot.outcome(&sim));
+fn stochastic_decisions_are_identical_at_one_and_two_threads() {
+    let config = MdpConfig {
+        stages: 1,
+        exogenous: Exogenous { load_noise: 0.02 },
+        ..Default::default()
+    };
+    let world = world(config);
+    let mut w = world.worker().unwrap();
+    let s0 = world.initial_state(&mut w).unwrap().unwrap();
+    let cfg = SwitchConfig {
+        rollouts: 2,
+        seed: 9,
+    };
+    let run_in = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                let mut w = world.worker().unwrap();
+                switch(&world, &mut w, &s0, &[0, 1], &cfg).unwrap()
+            })
+    };
+    let (a, b) = (run_in(1), run_in(2));
+    assert_eq!(a.decisions, b.decisions);
+    assert_eq!(a.value.to_bits(), b.value.to_bits());
+    assert_eq!(a.decisions[0].estimates[0].rollouts, 2);
 }

@@ -1,0 +1,123 @@
+//! The switching engine on toy processes whose optimal switching is known analytically.
+
+use policy_switch::{estimate, rollout, switch, Mdp, Step, StreamKey, SwitchConfig, SwitchError};
+use rand::Rng;
+
+/// State x; policy 0 adds 3, policy 1 doubles; the value is the final x after 3 stages.
+/// From x = 1: "add" alone gives 10, "double" alone 8, and the optimal sequence is
+/// add → double → double = 16, which policy switching finds: at x = 1 it compares 10 and 8
+/// (add), at x = 4 it compares 10 and 16 (double), at x = 8 it compares 11 and 16 (double).
+/// With `noise`, every stage adds a standard-uniform draw times `noise`.
+struct AddOrDouble {
+    noise: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct S {
+    x: f64,
+    stage: usize,
+}
+
+impl Mdp for AddOrDouble {
+    type State = S;
+    type Worker = ();
+    type Record = f64;
+
+    fn new_worker(&self) -> Result<(), SwitchError> {
+        Ok(())
+    }
+    fn n_policies(&self) -> usize {
+        2
+    }
+    fn policy_name(&self, p: usize) -> String {
+        ["add", "double"][p].into()
+    }
+    fn horizon(&self) -> usize {
+        3
+    }
+    fn stage(&self, s: &S) -> usize {
+        s.stage
+    }
+    fn is_terminal(&self, _: &S) -> bool {
+        false
+    }
+    fn is_stochastic(&self) -> bool {
+        self.noise > 0.0
+    }
+    fn advance(
+        &self,
+        _: &mut (),
+        s: &S,
+        p: usize,
+        stream: Option<StreamKey>,
+    ) -> Result<Step<S, f64>, SwitchError> {
+        let mut x = if p == 0 { s.x + 3.0 } else { s.x * 2.0 };
+        if let Some(key) = stream.filter(|_| self.noise > 0.0) {
+            x += self.noise * key.rng(s.stage).gen::<f64>();
+        }
+        Ok(Step::Advanced(
+            Box::new(S {
+                x,
+                stage: s.stage + 1,
+            }),
+            x,
+        ))
+    }
+    fn value(&self, s0: &S, records: &[f64]) -> f64 {
+        records.last().copied().unwrap_or(s0.x)
+    }
+}
+
+const S0: S = S { x: 1.0, stage: 0 };
+
+#[test]
+fn single_policies_have_their_closed_form_values() {
+    let m = AddOrDouble { noise: 0.0 };
+    assert_eq!(rollout(&m, &mut (), &S0, 0, None).unwrap().value, 10.0);
+    assert_eq!(rollout(&m, &mut (), &S0, 1, None).unwrap().value, 8.0);
+}
+
+#[test]
+fn switching_finds_the_optimal_sequence() {
+    let m = AddOrDouble { noise: 0.0 };
+    let run = switch(&m, &mut (), &S0, &[0, 1], &SwitchConfig::default()).unwrap();
+    assert_eq!(run.path, ["add", "double", "double"]);
+    assert_eq!(run.value, 16.0);
+    // Theorem 1: at least as good as every single policy.
+    for p in 0..2 {
+        let single = switch(&m, &mut (), &S0, &[p], &SwitchConfig::default()).unwrap();
+        assert!(run.value >= single.value);
+    }
+    // The estimates at the first decision are the base policies' exact values.
+    let means: Vec<f64> = run.decisions[0].estimates.iter().map(|e| e.mean).collect();
+    assert_eq!(means, [10.0, 8.0]);
+}
+
+#[test]
+fn deterministic_processes_use_one_rollout() {
+    let m = AddOrDouble { noise: 0.0 };
+    let est = estimate(&m, &S0, &[0, 1], 32, 7).unwrap();
+    assert!(est.iter().all(|e| e.rollouts == 1 && e.std == 0.0));
+}
+
+#[test]
+fn stochastic_estimates_are_identical_at_any_thread_count() {
+    let m = AddOrDouble { noise: 0.5 };
+    let cfg = SwitchConfig {
+        rollouts: 16,
+        seed: 42,
+    };
+    let run_in = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| switch(&m, &mut (), &S0, &[0, 1], &cfg).unwrap())
+    };
+    let (a, b) = (run_in(1), run_in(2));
+    assert_eq!(a, b);
+    assert_eq!(a.decisions[0].estimates[0].rollouts, 16);
+    assert!(a.decisions[0].estimates[0].std > 0.0);
+    // The noise (< 0.5 per stage) is too small to change the optimal path.
+    assert_eq!(a.path, ["add", "double", "double"]);
+}
