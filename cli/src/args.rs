@@ -54,6 +54,11 @@ pub struct SimulateArgs {
     /// Swing-equation form: `psse` (Pm/ω, PSS/E) or `torque` (ANDES).
     #[arg(long, value_enum, default_value_t = Swing::Psse)]
     pub swing: Swing,
+    /// PSS/E CONL-style load split `P_I,P_Y,Q_I,Q_Y`: fractions of the constant-power P and
+    /// Q converted to constant current and constant admittance (the rest stays constant
+    /// power). Default: every load constant impedance.
+    #[arg(long, value_parser = parse_conl)]
+    pub conl: Option<grid_model::dynamics::models::load::LoadConversion>,
     /// Trajectory CSV.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -81,6 +86,29 @@ impl From<Swing> for grid_model::dynamics::models::genrou::SwingForm {
             Swing::Torque => Self::Torque,
         }
     }
+}
+
+fn parse_conl(s: &str) -> Result<grid_model::dynamics::models::load::LoadConversion, String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|x| {
+            x.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`{x}` is not a number"))
+        })
+        .collect::<Result<_, _>>()?;
+    let [p_current, p_admittance, q_current, q_admittance] = v[..] else {
+        return Err("expected four fractions P_I,P_Y,Q_I,Q_Y".into());
+    };
+    let c = grid_model::dynamics::models::load::LoadConversion {
+        p_current,
+        p_admittance,
+        q_current,
+        q_admittance,
+        ..Default::default()
+    };
+    c.validate().map_err(|e| e.to_string())?;
+    Ok(c)
 }
 
 fn parse_event(s: &str) -> Result<grid_model::dynamics::event::EventSpec, String> {

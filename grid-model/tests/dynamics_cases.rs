@@ -21,7 +21,16 @@ fn run(raw: &str, dyr: &str, events: &[&str], tf: f64, swing: SwingForm) -> Traj
     let case = read_raw(&repo().join(raw)).unwrap();
     let dyn_data = read_dyr(&repo().join(dyr), &case).unwrap();
     let pf = solve_ac(&case, &PfOptions::default()).unwrap();
-    let built = build(&case, &dyn_data, &pf, &DynamicOptions { swing }).unwrap();
+    let built = build(
+        &case,
+        &dyn_data,
+        &pf,
+        &DynamicOptions {
+            swing,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut sim =
         Simulation::new(built.dae, built.x0, built.y0, 0.0, SimOptions::default()).unwrap();
     for e in events {
@@ -93,4 +102,44 @@ fn paper_data_runs_the_n2_outage() {
         .filter(|(name, _)| name.starts_with("V_"))
         .fold(f64::INFINITY, |m, (_, v)| m.min(*v));
     assert!(v_min > 0.9 && v_min < 0.97, "final min V = {v_min}");
+}
+
+#[test]
+fn conl_load_split_starts_in_equilibrium_and_follows_load_steps() {
+    use grid_model::dynamics::build::LoadModel;
+    use grid_model::dynamics::models::load::LoadConversion;
+    let case = read_raw(&repo().join("cases/ieee39/ieee39.raw")).unwrap();
+    let dyn_data = read_dyr(&repo().join("cases/ieee39/ieee39_ref.dyr"), &case).unwrap();
+    let pf = solve_ac(&case, &PfOptions::default()).unwrap();
+    // PSS/E's common choice: P as constant current, Q as constant admittance.
+    let conl = LoadConversion {
+        p_current: 1.0,
+        p_admittance: 0.0,
+        q_current: 0.0,
+        q_admittance: 1.0,
+        ..Default::default()
+    };
+    let opts = DynamicOptions {
+        loads: LoadModel::Conl(conl),
+        ..Default::default()
+    };
+    let run = |events: &[&str]| {
+        let built = build(&case, &dyn_data, &pf, &opts).unwrap();
+        let mut sim =
+            Simulation::new(built.dae, built.x0, built.y0, 0.0, SimOptions::default()).unwrap();
+        for e in events {
+            sim.schedule(e.parse::<EventSpec>().unwrap().resolve(&case).unwrap());
+        }
+        let mut traj = Trajectory::default();
+        sim.run_recording(5.0, &mut traj).unwrap();
+        traj
+    };
+    let flat = run(&[]);
+    assert!(max_drift(&flat, "omega_") < 1e-8);
+    assert!(max_drift(&flat, "V_") < 1e-7);
+    // Halving the (constant-current) load at bus 4 speeds the machines up.
+    let step = run(&["load:4:1.0:0.5"]);
+    let w = step.column_index("omega_31").unwrap();
+    let last = step.values[(step.len() - 1) * step.names.len() + w];
+    assert!(last > 1.0 + 1e-5, "ω31 after shedding = {last}");
 }

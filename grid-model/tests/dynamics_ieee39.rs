@@ -76,6 +76,7 @@ fn check_against(reference: &str, events: &[&str], event_times: &[f64], tf: f64,
     // ANDES uses the governor output as a torque (see docs/validation.md).
     let andes = DynamicOptions {
         swing: SwingForm::Torque,
+        ..Default::default()
     };
     let traj = run_with(events, tf, &andes);
     if let Ok(dir) = std::env::var("GRIDSWITCH_TRAJ_DIR") {
@@ -142,6 +143,7 @@ fn island_split_keeps_both_halves_running() {
         10.0,
         &DynamicOptions {
             swing: SwingForm::Torque,
+            ..Default::default()
         },
     );
     let r = Trajectory::read_csv(

@@ -21,7 +21,7 @@ fn run(model: &str, dyr: &str, swing: SwingForm) -> Trajectory {
     let case = read_raw(&dir(model).join("ThreeBusMulti.raw")).unwrap();
     let dyn_data = read_dyr(&dir(model).join(dyr), &case).unwrap();
     let pf = solve_ac(&case, &PfOptions::default()).unwrap();
-    let built = build(&case, &dyn_data, &pf, &DynamicOptions { swing }).unwrap();
+    let built = build(&case, &dyn_data, &pf, &DynamicOptions { swing, ..Default::default() }).unwrap();
     let mut sim =
         Simulation::new(built.dae, built.x0, built.y0, 0.0, SimOptions::default()).unwrap();
     let trip: EventSpec = "trip:101-102-1:1.0".parse().unwrap();

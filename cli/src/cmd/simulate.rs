@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions};
+use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions, LoadModel};
 use grid_model::dynamics::event::EventSpec;
 use grid_model::dynamics::sim::{SimError, SimOptions, Simulation};
 use grid_model::dynamics::trajectory::Trajectory;
@@ -116,6 +116,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     let t_build = Instant::now();
     let opts = DynamicOptions {
         swing: args.swing.into(),
+        loads: args
+            .conl
+            .map_or(LoadModel::ConstantImpedance, LoadModel::Conl),
     };
     let (case, built) = load_model(&args.case, &args.dyr, &opts)?;
     let sim_opts = SimOptions {

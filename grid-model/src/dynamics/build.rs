@@ -6,6 +6,7 @@ use faer::c64;
 use super::device::{bus_vi, bus_vr, Device, InitError, InitVars, MachineLinks, Placement};
 use super::grid::{GridDae, GridMeta};
 use super::models::genrou::{MachineInput, SwingForm};
+use super::models::load::{LoadConversion, ZipLoad};
 use super::registry::{self, Constructor};
 use crate::case::Case;
 use crate::error::GridError;
@@ -14,11 +15,25 @@ use crate::io::ParseError;
 use crate::network::{Topology, Ybus};
 use crate::powerflow::PowerFlowSolution;
 
+/// How power-flow loads are represented in dynamics.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum LoadModel {
+    /// Every part of every load becomes a constant admittance at its power-flow voltage
+    /// (the default, as ANDES and PSS/E without CONL do).
+    #[default]
+    ConstantImpedance,
+    /// PSS/E CONL-style split of the constant-power part into constant current, constant
+    /// admittance and constant power, with low-voltage blending below PQBRAK.
+    Conl(LoadConversion),
+}
+
 /// Options of the dynamic model.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct DynamicOptions {
     /// Swing-equation form of every machine. Default PSS/E (`Pm/ω`).
     pub swing: SwingForm,
+    /// Load representation. Default constant impedance.
+    pub loads: LoadModel,
 }
 
 /// Errors while building or initialising the dynamic model.
@@ -101,6 +116,7 @@ pub fn build(
         b.add(rec, ctor, pf, opts)?;
     }
     b.check_machines(pf)?;
+    let (load_y, zip_of_load) = b.add_loads(pf, &opts.loads)?;
     let Builder {
         devices,
         machine_of_gen,
@@ -113,7 +129,6 @@ pub fn build(
     warnings.extend(devices.iter().flat_map(|d| d.warnings().iter().cloned()));
 
     let mut ybus = Ybus::new(case)?;
-    let load_y = load_admittances(case, pf);
     for (k, &(bus, y)) in load_y.iter().enumerate() {
         if case.loads[k].in_service {
             ybus.add_diag(bus, y);
@@ -135,6 +150,7 @@ pub fn build(
         machine_of_gen,
         dependents,
         load_y,
+        zip_of_load,
         n_x,
         n_y,
         branch_on,
@@ -287,17 +303,40 @@ impl Builder<'_> {
     }
 }
 
-/// Constant-admittance equivalent of each load at its power-flow voltage (consumption
-/// `S = |V|²·Y*`, so `Y = S*/|V|²`), at scale 1.
-fn load_admittances(case: &Case, pf: &PowerFlowSolution) -> Vec<(usize, c64)> {
-    case.loads
-        .iter()
-        .map(|l| {
+impl Builder<'_> {
+    /// The admittance part of every load (at scale 1) and, with a CONL split, a device for
+    /// its constant-current and constant-power parts.
+    #[allow(clippy::type_complexity)]
+    fn add_loads(
+        &mut self,
+        pf: &PowerFlowSolution,
+        model: &LoadModel,
+    ) -> Result<(Vec<(usize, c64)>, Vec<Option<usize>>), BuildError> {
+        let mut load_y = Vec::with_capacity(self.case.loads.len());
+        let mut zip = vec![None; self.case.loads.len()];
+        for (k, l) in self.case.loads.iter().enumerate() {
             let vm = pf.vm[l.bus].max(1e-3);
-            let (p, q) = (l.p_at(vm), l.q_at(vm));
-            (l.bus, c64::new(p, -q) / (vm * vm))
-        })
-        .collect()
+            match model {
+                // Consumption S = |V|²·Y*, so Y = S*/|V|².
+                LoadModel::ConstantImpedance => {
+                    load_y.push((l.bus, c64::new(l.p_at(vm), -l.q_at(vm)) / (vm * vm)));
+                }
+                LoadModel::Conl(conv) => {
+                    let c = conv.convert(l, vm).map_err(|e| {
+                        BuildError::Invalid(format!(
+                            "load {k} at bus {}: {e}",
+                            self.case.buses[l.bus].number
+                        ))
+                    })?;
+                    load_y.push((l.bus, c64::new(c.yp, -c.yq)));
+                    if l.in_service && [c.p, c.q, c.ip, c.iq].iter().any(|v| *v != 0.0) {
+                        zip[k] = Some(self.push(Box::new(ZipLoad::new(l.bus, &c, conv.pqbrak))));
+                    }
+                }
+            }
+        }
+        Ok((load_y, zip))
+    }
 }
 
 /// Sets bus voltages from the power flow and initialises every device in order.

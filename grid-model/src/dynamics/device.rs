@@ -189,6 +189,10 @@ pub trait Device: std::fmt::Debug + Send + Sync + DeviceClone {
         None
     }
 
+    /// Sets the demand scale of a load device (1 = its initial demand; 0 = tripped). Other
+    /// devices ignore it.
+    fn set_scale(&mut self, _scale: f64) {}
+
     /// Notes about the data gathered at construction (e.g. a ZSOURCE that differs from X″d).
     fn warnings(&self) -> &[String] {
         &[]

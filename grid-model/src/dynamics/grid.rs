@@ -74,6 +74,8 @@ pub struct GridDae {
     dependents: Vec<Vec<usize>>,
     /// Constant-impedance admittance of each case load at scale 1, and its bus.
     load_y: Vec<(usize, c64)>,
+    /// Device carrying each load's constant-current/constant-power part, if any.
+    zip_of_load: Vec<Option<usize>>,
     n_x: usize,
     n_y: usize,
     layout: Layout,
@@ -98,6 +100,7 @@ impl GridDae {
         machine_of_gen: Vec<Option<usize>>,
         dependents: Vec<Vec<usize>>,
         load_y: Vec<(usize, c64)>,
+        zip_of_load: Vec<Option<usize>>,
         n_x: usize,
         n_y: usize,
         branch_on: Vec<bool>,
@@ -125,6 +128,7 @@ impl GridDae {
             machine_of_gen,
             dependents,
             load_y,
+            zip_of_load,
             n_x,
             n_y,
             layout,
@@ -225,6 +229,9 @@ impl GridDae {
         let old = self.status.load_scale[k];
         self.ybus.add_diag(bus, y * (scale - old));
         self.status.load_scale[k] = scale;
+        if let Some(d) = self.zip_of_load[k] {
+            self.devices[d].set_scale(scale);
+        }
         self.generation += 1;
     }
 
@@ -313,6 +320,9 @@ impl GridDae {
             let (bus, y) = self.load_y[k];
             let ds = status.load_scale[k] - self.status.load_scale[k];
             self.ybus.add_diag(bus, y * ds);
+            if let Some(d) = self.zip_of_load[k] {
+                self.devices[d].set_scale(status.load_scale[k]);
+            }
         }
         for d in 0..self.devices.len() {
             if status.device_on[d] != self.status.device_on[d] {

@@ -183,6 +183,10 @@ impl ZipLoad {
 }
 
 impl Device for ZipLoad {
+    fn set_scale(&mut self, scale: f64) {
+        self.scale = scale;
+    }
+
     fn model(&self) -> &'static str {
         "ZIPLOAD"
     }
