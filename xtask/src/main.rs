@@ -1,0 +1,52 @@
+//! `cargo xtask`: project automation for gridswitch.
+//!
+//! - `cargo xtask bench [--runs N] [--andes-runs M] [--no-andes] [--write]`: whole-run
+//!   figures of the release `gridswitch simulate` on the standard scenarios (median wall
+//!   time, solver counters) and, when `python3 -c "import andes"` works, ANDES on the same
+//!   scenarios with the time ratio. Prints a Markdown table; `--write` also appends it to
+//!   `docs/BENCHMARKS.md`.
+//! - `cargo xtask validate`: runs the release simulate on every ANDES reference in
+//!   `tests/data/reference/andes` and compares with
+//!   `grid_model::dynamics::trajectory::compare`; exits non-zero on a failure.
+
+#![deny(missing_docs)]
+
+mod bench;
+mod runner;
+mod scenarios;
+mod validate;
+
+use clap::{Parser, Subcommand};
+
+/// Command line of `cargo xtask`.
+#[derive(Debug, Parser)]
+#[command(name = "xtask", about = "gridswitch project automation")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Whole-run benchmarks of `gridswitch simulate` (and ANDES when available).
+    Bench(bench::BenchArgs),
+    /// Compare `gridswitch simulate` with every ANDES reference trajectory.
+    Validate(validate::ValidateArgs),
+}
+
+fn main() -> std::process::ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Bench(a) => bench::run(&a),
+        Command::Validate(a) => validate::run(&a),
+    };
+    match result {
+        Ok(true) => std::process::ExitCode::SUCCESS,
+        Ok(false) => std::process::ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("xtask: {e:#}");
+            std::process::ExitCode::from(2)
+        }
+    }
+}
