@@ -235,6 +235,53 @@ impl Device for Ieeeg1 {
         }
     }
 
+    fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
+        let p = &self.p;
+        let l = &self.layout;
+        let n = l.len();
+        let n_in = n + 1;
+        let n_out = self.ports.outputs.len();
+        jac[..n_out * n_in].fill(0.0);
+        let at = |row: usize, col: usize| row * n_in + col;
+        // y = K·(lead-lag of Δω): its gradient lives on ω (column n) and x1.
+        let (dy_dw, dy_dx1) = match l.get(SLOT_X1) {
+            Some(i) => {
+                jac[at(i, n)] = 1.0 / p.t1;
+                jac[at(i, i)] = -1.0 / p.t1;
+                let r = p.t2 / p.t1;
+                (p.k * r, Some((i, p.k * (1.0 - r))))
+            }
+            None => (p.k, None),
+        };
+        let ig = l.get(SLOT_GV).unwrap_or(0);
+        let dw = inputs[n] - 1.0;
+        let y = match l.get(SLOT_X1) {
+            Some(i) => p.k * lead_lag_out(dw, inputs[i], p.t2, p.t1),
+            None => p.k * dw,
+        };
+        let rate = (self.po - y - inputs[ig]) / p.t3;
+        if rate > p.uc && rate < p.uo {
+            jac[at(ig, n)] = -dy_dw / p.t3;
+            if let Some((i, d)) = dy_dx1 {
+                jac[at(ig, i)] = -d / p.t3;
+            }
+            jac[at(ig, ig)] = -1.0 / p.t3;
+        }
+        // Turbine stages: each present lag follows the previous signal, a single input.
+        let mut s = ig;
+        for j in 0..4 {
+            if let Some(i) = l.get(SLOT_X4 + j) {
+                jac[at(i, s)] = 1.0 / p.t[j];
+                jac[at(i, i)] = -1.0 / p.t[j];
+                s = i;
+            }
+            jac[at(n, s)] += p.k_hp[j];
+            if self.lp.is_some() {
+                jac[at(n + 1, s)] += p.k_lp[j];
+            }
+        }
+    }
+
     /// psse-models.md §8c (STEPS): `Po = Pm0/(K1 + K3 + K5 + K7)`, `GV = x4..x7 = Po`,
     /// `x1 = 0`; with an LP machine its `Pm0` must equal `Po·(K2 + K4 + K6 + K8)`.
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
@@ -317,5 +364,47 @@ mod tests {
         c[7] = -0.3;
         (c[11], c[14], c[17]) = (0.0, 0.0, 0.0);
         assert_eq!(Params::from_cons(&c).unwrap_err().field, "K1");
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        use crate::dynamics::models::jacobian_check::fd_gap;
+        let links = |pm| MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 30,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(pm),
+            mbase: 100.0,
+        };
+        let c = [
+            0.0, 0.0, 20.0, 0.5, 0.1, 0.25, 0.3, -0.3, 1.0, 0.0, 0.1, 0.3, 0.0, 0.0, 0.3, 0.0, 0.4,
+            0.4, 0.1, 0.0, 0.0, 0.0,
+        ];
+        // T1 > 0 (x1) with T5 = T7 = 0 (two stages bypassed); all four stages and no
+        // lead-lag; a cross-compound LP share (K2, K4, K6) on a second machine.
+        let mut all_stages = c;
+        (all_stages[3], all_stages[4], all_stages[13], all_stages[19]) = (0.0, 0.0, 0.2, 0.3);
+        let mut compound = c;
+        (compound[12], compound[15]) = (0.2, 0.1);
+        for (cons, lp) in [(c, false), (all_stages, false), (compound, true)] {
+            let p = Params::from_cons(&cons).unwrap();
+            let place = Placement { x0: 0, y0: 0 };
+            let po = 0.5 / p.k_hp.iter().sum::<f64>();
+            let pm_lp = po * p.k_lp.iter().sum::<f64>();
+            let mut d = if lp {
+                Ieeeg1::with_lp_machine(p, &links(3), Some(&links(5)), place)
+            } else {
+                Ieeeg1::new(p, &links(3), place)
+            };
+            let (mut x, mut y) = (vec![0.0; 12], vec![1.0, 0.0, 1.5, 0.5, 0.0, pm_lp]);
+            x[11] = 1.0;
+            let n = d.state_names().len();
+            let kick: Vec<f64> = (0..=n).map(|k| 1e-4 * (k as f64 + 1.0)).collect();
+            let gap = fd_gap(&mut d, &mut x, &mut y, &kick);
+            assert!(gap < 1e-5, "{cons:?}: {gap:e}");
+        }
     }
 }

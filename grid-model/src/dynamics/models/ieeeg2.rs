@@ -127,6 +127,18 @@ impl Ieeeg2 {
     }
 }
 
+impl Ieeeg2 {
+    /// The lead-lag output `y` (before `Po − y` and the limiter).
+    fn chain_y(&self, inputs: &[f64]) -> f64 {
+        let (p, l) = (&self.p, &self.layout);
+        let n = l.len();
+        let a_in = p.k * (inputs[n] - 1.0);
+        let a = l.get(SLOT_A).map_or(a_in, |i| inputs[i]);
+        l.get(SLOT_B)
+            .map_or(a, |i| lead_lag_out(a, inputs[i], p.t2, self.t3))
+    }
+}
+
 impl Device for Ieeeg2 {
     fn model(&self) -> &'static str {
         "IEEEG2"
@@ -173,6 +185,56 @@ impl Device for Ieeeg2 {
     }
 
     /// psse-models.md §9c: governor states 0, `Po = Pm0`, `xw = Pm0`, `PMIN ≤ Pm0 ≤ PMAX`.
+    fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
+        let p = &self.p;
+        let l = &self.layout;
+        let n = l.len();
+        let n_in = n + 1;
+        jac[..(n + 1) * n_in].fill(0.0);
+        // Gradients over the inputs (≤ 3 states + ω) of the signals along the chain.
+        let unit = |i: usize| {
+            let mut g = [0.0; 4];
+            g[i] = 1.0;
+            g
+        };
+        let lin = |a: f64, ga: &[f64; 4], b: f64, gb: &[f64; 4]| {
+            std::array::from_fn::<f64, 4, _>(|k| a * ga[k] + b * gb[k])
+        };
+        let mut row =
+            |i: usize, g: &[f64; 4]| jac[i * n_in..(i + 1) * n_in].copy_from_slice(&g[..n_in]);
+        let g_in = lin(p.k, &unit(n), 0.0, &unit(n));
+        let g_a = match l.get(SLOT_A) {
+            Some(i) => {
+                row(i, &lin(1.0 / self.t1, &g_in, -1.0 / self.t1, &unit(i)));
+                unit(i)
+            }
+            None => g_in,
+        };
+        let g_y = match l.get(SLOT_B) {
+            Some(i) => {
+                row(i, &lin(1.0 / self.t3, &g_a, -1.0 / self.t3, &unit(i)));
+                let r = p.t2 / self.t3;
+                lin(1.0 - r, &unit(i), r, &g_a)
+            }
+            None => g_a,
+        };
+        let u = self.po - self.chain_y(inputs);
+        let g_u = if u > p.pmin && u < p.pmax {
+            lin(-1.0, &g_y, 0.0, &g_y)
+        } else {
+            [0.0; 4]
+        };
+        let g_pm = match l.get(SLOT_W) {
+            Some(i) => {
+                let c = 1.0 / (0.5 * p.t4);
+                row(i, &lin(c, &g_u, -c, &unit(i)));
+                lin(3.0, &unit(i), -2.0, &g_u)
+            }
+            None => g_u,
+        };
+        row(n, &g_pm);
+    }
+
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         let m = self.machine;
         let pm0 = vars.get(m.pm);
@@ -231,5 +293,35 @@ mod tests {
                 .field,
             "PMIN"
         );
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        use crate::dynamics::models::jacobian_check::fd_gap;
+        let links = MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 30,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(3),
+            mbase: 100.0,
+        };
+        let place = Placement { x0: 0, y0: 0 };
+        // Paper data (all three states), a lead-lag only (T3 = 0), and no states at all.
+        for cons in [
+            [20.0, 50.0, 9.99, 1.0, 20.0, 0.0, 1.0],
+            [20.0, 5.0, 2.0, 0.0, 20.0, 0.0, 0.0],
+            [20.0, 0.0, 0.0, 0.0, 20.0, 0.0, 0.0],
+        ] {
+            let mut d = Ieeeg2::new(Params::from_cons(&cons).unwrap(), &links, place);
+            let (mut x, mut y) = (vec![0.0; 12], vec![1.0, 0.0, 1.5, 0.6]);
+            x[11] = 1.0;
+            let n = d.state_names().len();
+            let kick: Vec<f64> = (0..=n).map(|k| 1e-4 * (k as f64 + 1.0)).collect();
+            let gap = fd_gap(&mut d, &mut x, &mut y, &kick);
+            assert!(gap < 1e-5, "{cons:?}: {gap:e}");
+        }
     }
 }

@@ -166,6 +166,9 @@ impl Device for Ieeet1 {
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
         self.core.eval(inputs, outputs);
     }
+    fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
+        self.core.jacobian(inputs, jac);
+    }
     fn limits(&self) -> &[LocalLimit] {
         self.core.limits()
     }
@@ -230,5 +233,29 @@ mod tests {
             0.0, 100.0, 0.02, 0.0, 0.0, 0.0, 0.1, 0.03, 1.0, 0.0, 0.0, 0.5, 3.9, 0.86,
         ];
         assert_eq!(Params::from_cons(&c).unwrap_err().field, "VRMAX");
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        use crate::dynamics::models::jacobian_check::fd_gap;
+        // Paper data (VRMAX = 0, KE = 0 rules, saturation), then TR = TA = 0 (static clamp),
+        // then entered limits without saturation; kicks small enough to stay off the kinks.
+        let paper = [
+            0.1, 100.0, 0.02, 0.0, 0.0, 0.0, 0.1, 0.03, 1.0, 0.0, 2.9, 0.5, 3.9, 0.86,
+        ];
+        let mut static_gain = paper;
+        (static_gain[0], static_gain[2]) = (0.0, 0.0);
+        let plain = [
+            0.02, 50.0, 0.05, 5.0, -5.0, 1.0, 0.5, 0.06, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ];
+        for (cons, efd0) in [(paper, 3.2), (static_gain, 2.0), (plain, 1.5)] {
+            let p = Params::from_cons(&cons).unwrap();
+            let mut d = Ieeet1::new(p, &links(), Placement { x0: 3, y0: 0 });
+            let (mut x, mut y) = (vec![0.0; 12], vec![1.02, 0.15, efd0, 0.8]);
+            let n = d.state_names().len();
+            let kick: Vec<f64> = (0..n + 2).map(|k| 1e-4 * (k as f64 + 1.0)).collect();
+            let gap = fd_gap(&mut d, &mut x, &mut y, &kick);
+            assert!(gap < 1e-5, "{cons:?}: {gap:e}");
+        }
     }
 }

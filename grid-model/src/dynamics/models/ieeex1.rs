@@ -175,6 +175,9 @@ impl Device for Ieeex1 {
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
         self.core.eval(inputs, outputs);
     }
+    fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
+        self.core.jacobian(inputs, jac);
+    }
     fn limits(&self) -> &[LocalLimit] {
         self.core.limits()
     }
@@ -231,5 +234,35 @@ mod tests {
         d.eval(0.0, &inputs, &mut out);
         assert!(out.iter().all(|v| v.abs() < 1e-12), "{out:?}");
         assert_eq!(Params::from_cons(&c[..15]).unwrap_err().field, "IEEEX1");
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_finite_differences() {
+        use crate::dynamics::models::jacobian_check::fd_gap;
+        let links = MachineLinks {
+            generator: 0,
+            bus: 0,
+            bus_number: 1,
+            delta: Var::X(10),
+            omega: Var::X(11),
+            efd: Var::Y(2),
+            pm: Var::Y(3),
+            mbase: 100.0,
+        };
+        let full = [
+            0.02, 50.0, 0.06, 1.0, 0.5, 0.0, 0.0, 0.0, 0.46, 0.06, 1.0, 0.0, 3.1, 0.33, 2.3, 0.1,
+        ];
+        // TA = 0: the regulator is a clamped gain after the lead-lag.
+        let mut static_gain = full;
+        static_gain[2] = 0.0;
+        for cons in [full, static_gain] {
+            let p = Params::from_cons(&cons).unwrap();
+            let mut d = Ieeex1::new(p, &links, Placement { x0: 0, y0: 4 });
+            let (mut x, mut y) = (vec![0.0; 12], vec![1.0, 0.2, 1.7, 0.8]);
+            let n = d.state_names().len();
+            let kick: Vec<f64> = (0..n + 2).map(|k| 1e-4 * (k as f64 + 1.0)).collect();
+            let gap = fd_gap(&mut d, &mut x, &mut y, &kick);
+            assert!(gap < 1e-5, "{cons:?}: {gap:e}");
+        }
     }
 }

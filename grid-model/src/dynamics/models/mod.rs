@@ -10,3 +10,5 @@ pub mod gensal;
 pub mod load;
 pub mod ieeeg1;
 pub mod ieeeg2;
+#[cfg(test)]
+mod jacobian_check;

@@ -208,6 +208,67 @@ impl DcExciter {
         outputs[n] = efd - self.efd0;
     }
 
+    /// Exact local Jacobian of [`DcExciter::eval`], row-major `outputs × inputs`. Every
+    /// intermediate signal carries its gradient over the inputs (at most 5 states + Vr, Vi).
+    pub fn jacobian(&self, inputs: &[f64], jac: &mut [f64]) {
+        let d = &self.data;
+        let l = &self.layout;
+        let n = l.len();
+        let n_in = n + 2;
+        jac[..(n + 1) * n_in].fill(0.0);
+        let (vr_b, vi_b) = (inputs[n], inputs[n + 1]);
+        let ec = vr_b.hypot(vi_b);
+        let mut d_ec = Grad::ZERO;
+        if ec > 0.0 {
+            d_ec.0[n] = vr_b / ec;
+            d_ec.0[n + 1] = vi_b / ec;
+        }
+        let state = |slot| l.get(slot).map(|i| (inputs[i], Grad::unit(i)));
+        let (vm, d_vm) = state(VM).unwrap_or((ec, d_ec));
+        let (efd, d_efd) = state(EFD).unwrap_or((0.0, Grad::ZERO));
+        let (_, d_xf) = state(XF).unwrap_or((0.0, Grad::ZERO));
+        // vf = KF/TF·(Efd − xf); err = Vref − Vm − vf.
+        let kf_tf = d.kf / d.tf;
+        let d_err = d_vm.scale(-1.0).axpy(-kf_tf, &d_efd).axpy(kf_tf, &d_xf);
+        let d_vll = match state(VLL) {
+            Some((_, d_x)) => {
+                let r = d.tc / d.tb;
+                d_x.scale(1.0 - r).axpy(r, &d_err)
+            }
+            None => d_err,
+        };
+        let d_vr = match state(VR) {
+            Some((_, d_x)) => d_x,
+            None => {
+                // Static clamp: the gain vanishes outside (VRMIN, VRMAX).
+                let err = self.vref - vm - kf_tf * (efd - state(XF).map_or(0.0, |s| s.0));
+                let vll = match state(VLL) {
+                    Some((x, _)) => lead_lag_out(err, x, d.tc, d.tb),
+                    None => err,
+                };
+                let u = d.ka * vll;
+                if u > d.vrmin && u < d.vrmax {
+                    d_vll.scale(d.ka)
+                } else {
+                    Grad::ZERO
+                }
+            }
+        };
+        let mut put = |slot, g: Grad| {
+            if let Some(i) = l.get(slot) {
+                jac[i * n_in..(i + 1) * n_in].copy_from_slice(&g.0[..n_in]);
+            }
+        };
+        let own = |slot| state(slot).map_or(Grad::ZERO, |s| s.1);
+        put(VM, d_ec.axpy(-1.0, &d_vm).scale(1.0 / d.tr));
+        put(VLL, d_err.axpy(-1.0, &own(VLL)).scale(1.0 / d.tb));
+        put(VR, d_vll.scale(d.ka).axpy(-1.0, &d_vr).scale(1.0 / d.ta));
+        let d_sat = self.ke + d.sat.dx_se(efd);
+        put(EFD, d_vr.axpy(-d_sat, &d_efd).scale(1.0 / d.te));
+        put(XF, d_efd.axpy(-1.0, &d_xf).scale(1.0 / d.tf));
+        jac[n * n_in..(n + 1) * n_in].copy_from_slice(&d_efd.0[..n_in]);
+    }
+
     /// Initialisation (psse-models.md §4c): `KE` rule, `xf = Efd0`,
     /// `VR0 = (KE + SE(Efd0))·Efd0`, `Vref = Ec0 + VR0/KA`.
     pub fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
@@ -251,5 +312,32 @@ impl DcExciter {
             }
         }
         Ok(())
+    }
+}
+
+/// Gradient of a signal over the exciter's local inputs (at most 5 states + Vr, Vi).
+#[derive(Debug, Clone, Copy)]
+struct Grad([f64; 7]);
+
+impl Grad {
+    const ZERO: Grad = Grad([0.0; 7]);
+
+    fn unit(i: usize) -> Grad {
+        let mut g = Grad::ZERO;
+        g.0[i] = 1.0;
+        g
+    }
+
+    fn scale(mut self, k: f64) -> Grad {
+        self.0.iter_mut().for_each(|v| *v *= k);
+        self
+    }
+
+    /// `self + k·other`.
+    fn axpy(mut self, k: f64, other: &Grad) -> Grad {
+        for (v, o) in self.0.iter_mut().zip(&other.0) {
+            *v += k * o;
+        }
+        self
     }
 }
