@@ -176,6 +176,7 @@ impl Simulation {
                 let t_next = self.state.t + h;
                 let t_next = if stop - t_next < 0.1 * h { stop } else { t_next };
                 let t0 = self.state.t;
+                self.rotate_voltage_slopes(h);
                 self.integ
                     .advance_to(&self.dae, &mut self.state, t_next, h)
                     .map_err(|cause| SimError::Collapse { t: t0, cause })?;
@@ -197,6 +198,28 @@ impl Simulation {
             if !observer(self) {
                 return Ok(false);
             }
+        }
+    }
+
+    /// Turns the integrator's linear predictor of the bus voltages into a complex-ratio one:
+    /// `V_{n+1} ≈ V_n·(V_n/V_{n−1})` instead of `2·V_n − V_{n−1}`. In the synchronous frame
+    /// the phasors of an island off nominal frequency rotate (IEEE 39 paper data after the
+    /// N-2: 0.6 rad per step at ω = 0.8 pu), where the linear guess is off by ~θ²/2·|V|; the
+    /// ratio is exact for a uniform rotation and equal to second order otherwise. Writes the
+    /// slope `dy_prev` the predictor reads (`y_pred = y + h·dy_prev`), bus entries only.
+    fn rotate_voltage_slopes(&mut self, h: f64) {
+        let n_bus = self.dae.n_bus();
+        let (y, dy) = (&self.state.y, &mut self.state.dy_prev);
+        for b in 0..n_bus {
+            let a = c64::new(y[2 * b], y[2 * b + 1]);
+            let d = c64::new(dy[2 * b], dy[2 * b + 1]);
+            let prev = a - d * h;
+            if d == c64::new(0.0, 0.0) || prev.norm_sqr() < 1e-12 {
+                continue;
+            }
+            let rotated = a * d / prev;
+            dy[2 * b] = rotated.re;
+            dy[2 * b + 1] = rotated.im;
         }
     }
 
