@@ -174,7 +174,11 @@ impl Simulation {
             let stop = next.unwrap_or(t_end);
             while self.state.t < stop - 1e-9 * h {
                 let t_next = self.state.t + h;
-                let t_next = if stop - t_next < 0.1 * h { stop } else { t_next };
+                let t_next = if stop - t_next < 0.1 * h {
+                    stop
+                } else {
+                    t_next
+                };
                 let t0 = self.state.t;
                 self.rotate_voltage_slopes(h);
                 self.integ
