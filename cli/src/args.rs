@@ -28,6 +28,12 @@ pub enum Command {
     Islands(crate::cmd::islands::IslandsArgs),
     /// Compute N-1-secure branch limits (worst flow over all N-1 outages plus a margin).
     N1Limits(crate::cmd::n1_limits::N1LimitsArgs),
+    /// Run policy switching over a contingency list (all N-1, all N-2, random N-2) to JSON Lines.
+    Sweep(crate::cmd::sweep::SweepArgs),
+    /// Merge the results files of a sweep's shards, checking duplicates and gaps.
+    Merge(crate::cmd::merge::MergeArgs),
+    /// Summary tables and plots of a sweep's results.
+    Report(crate::cmd::report::ReportArgs),
 }
 
 /// Arguments of `gridswitch simulate`.
@@ -68,6 +74,17 @@ pub struct SimulateArgs {
     /// Run summary JSON (steps, Newton iterations, factorisations, wall seconds, outcome).
     #[arg(long)]
     pub summary: Option<PathBuf>,
+    /// Let protection act: `--relays` alone uses the documented defaults (docs/relays.md),
+    /// `--relays settings.toml` reads the settings (`default` also means the defaults).
+    #[arg(long, num_args = 0..=1, default_missing_value = "default")]
+    pub relays: Option<PathBuf>,
+    /// Line limits for the overcurrent relays (from `gridswitch n1-limits`) in place of the
+    /// case ratings.
+    #[arg(long, requires = "relays")]
+    pub limits: Option<PathBuf>,
+    /// CSV log of every relay operation and consequence.
+    #[arg(long, requires = "relays")]
+    pub events_log: Option<PathBuf>,
 }
 
 /// Swing-equation form.

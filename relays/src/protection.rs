@@ -199,10 +199,26 @@ impl Protection {
         &mut self,
         sim: &mut Simulation,
         t_end: f64,
-        mut on_event: F,
+        on_event: F,
     ) -> Result<RunEnd, RelayError>
     where
         F: FnMut(&Event),
+    {
+        self.run_until_observed(sim, t_end, on_event, |_| {})
+    }
+
+    /// [`Protection::run_until`], also calling `on_step` after every integration step and
+    /// after every relay operation (for trajectory recording).
+    pub fn run_until_observed<F, G>(
+        &mut self,
+        sim: &mut Simulation,
+        t_end: f64,
+        mut on_event: F,
+        mut on_step: G,
+    ) -> Result<RunEnd, RelayError>
+    where
+        F: FnMut(&Event),
+        G: FnMut(&Simulation),
     {
         if let Some(t) = self.state.collapsed_at {
             return Ok(RunEnd::Collapsed(t));
@@ -211,15 +227,17 @@ impl Protection {
         loop {
             let t_grid = self.next_grid_time();
             let stop = t_grid.min(t_end);
-            if let Err(e) = self.advance(sim, stop, &mut on_event) {
+            if let Err(e) = self.advance(sim, stop, &mut on_event, &mut on_step) {
                 return self.collapse(e, &mut on_event);
             }
             if stop < t_grid - eps {
                 return Ok(RunEnd::Completed);
             }
             self.state.next_point += 1;
-            if let Err(e) = self.operate(sim, &mut on_event) {
-                return self.collapse(e, &mut on_event);
+            match self.operate(sim, &mut on_event) {
+                Err(e) => return self.collapse(e, &mut on_event),
+                Ok(true) => on_step(sim),
+                Ok(false) => {}
             }
             if t_grid >= t_end - eps {
                 return Ok(RunEnd::Completed);
@@ -228,11 +246,12 @@ impl Protection {
     }
 
     /// Integrates to `stop`, logging the consequences of scheduled events as they happen.
-    fn advance<F: FnMut(&Event)>(
+    fn advance<F: FnMut(&Event), G: FnMut(&Simulation)>(
         &mut self,
         sim: &mut Simulation,
         stop: f64,
         on_event: &mut F,
+        on_step: &mut G,
     ) -> Result<(), SimError> {
         let (grid, observed, sample) = (&*self.grid, &mut self.state.observed, &mut self.sample);
         sim.run_until(stop, |s| {
@@ -240,20 +259,22 @@ impl Protection {
                 sample.fill(grid, s);
                 log_consequences(grid, observed, sample, s, &[], on_event);
             }
+            on_step(s);
             true
         })?;
         Ok(())
     }
 
     /// Evaluates the relays at the current grid point and applies their operations.
+    /// Returns whether anything operated.
     fn operate<F: FnMut(&Event)>(
         &mut self,
         sim: &mut Simulation,
         on_event: &mut F,
-    ) -> Result<(), SimError> {
+    ) -> Result<bool, SimError> {
         self.evaluate(sim);
         if self.trips.is_empty() {
-            return Ok(());
+            return Ok(false);
         }
         let t = sim.t();
         for trip in &self.trips {
@@ -269,7 +290,7 @@ impl Protection {
         self.sample.fill(&self.grid, sim);
         let (grid, obs) = (&*self.grid, &mut self.state.observed);
         log_consequences(grid, obs, &self.sample, sim, &self.trips, on_event);
-        Ok(())
+        Ok(true)
     }
 
     /// Turns this grid point's trips into simulator actions (duplicates merged, load

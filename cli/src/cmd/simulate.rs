@@ -136,7 +136,18 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
 
     let t_run = Instant::now();
     let mut traj = Trajectory::default();
-    let result = sim.run_recording(tf, &mut traj);
+    let result = match &args.relays {
+        None => sim.run_recording(tf, &mut traj),
+        Some(path) => run_protected(
+            args,
+            path,
+            &case,
+            &dyr_data(&args.dyr, &case)?,
+            &mut sim,
+            tf,
+            &mut traj,
+        )?,
+    };
     let wall_seconds = t_run.elapsed().as_secs_f64();
     let stats = sim.stats();
     let (outcome, cause) = match &result {
@@ -187,6 +198,95 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
         }
         None => Ok(Outcome::Success),
     }
+}
+
+fn dyr_data(path: &Path, case: &Case) -> anyhow::Result<grid_model::io::dyr::DynamicData> {
+    read_dyr(path, case).with_context(|| format!("cannot read dynamic data {}", path.display()))
+}
+
+/// Runs under protection, printing the cascade as it happens and the final outcome.
+fn run_protected(
+    args: &SimulateArgs,
+    settings_path: &Path,
+    case: &Case,
+    dyn_data: &grid_model::io::dyr::DynamicData,
+    sim: &mut Simulation,
+    tf: f64,
+    traj: &mut Trajectory,
+) -> anyhow::Result<Result<(), SimError>> {
+    let settings = if settings_path.as_os_str() == "default" {
+        relays::Settings::default()
+    } else {
+        relays::Settings::read(settings_path)
+            .with_context(|| format!("relay settings {}", settings_path.display()))?
+    };
+    let limits = match &args.limits {
+        Some(p) => Some(
+            relays::LineLimits::read(p).with_context(|| format!("line limits {}", p.display()))?,
+        ),
+        None => None,
+    };
+    let mut prot = relays::Protection::new(case, sim, Some(dyn_data), &settings, limits.as_ref())?;
+    let cols = sim.trajectory_columns();
+    traj.names = cols.iter().map(|(n, _)| n.clone()).collect();
+    let mut row = vec![0.0; cols.len()];
+    sim.sample(&cols, &mut row);
+    traj.push(sim.t(), &row);
+    let mut events = Vec::new();
+    let end = prot.run_until_observed(
+        sim,
+        tf,
+        |e| {
+            eprintln!(
+                "{:9.4} s  {:<18} {:<28} {}",
+                e.t,
+                format!("{:?}", e.kind),
+                e.element,
+                e.cause
+            );
+            events.push(e.clone());
+        },
+        |s| {
+            s.sample(&cols, &mut row);
+            traj.push(s.t(), &row);
+        },
+    )?;
+    if let Some(p) = &args.events_log {
+        let f =
+            std::fs::File::create(p).with_context(|| format!("cannot create {}", p.display()))?;
+        relays::events::write_csv(&events, std::io::BufWriter::new(f))
+            .with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    let o = prot.outcome(sim);
+    eprintln!("\nOutcome at t = {:.2} s", o.t);
+    eprintln!(
+        "  served load        {:8.1} of {:.1} MVA",
+        o.served_mva, o.total_mva
+    );
+    eprintln!("  buses lost         {:8}", o.buses_lost);
+    eprintln!("  generators lost    {:8}", o.generators_lost);
+    eprintln!("  full loads lost    {:8}", o.full_loads_lost);
+    eprintln!(
+        "  lines lost         {:8} (+ {} transformers)",
+        o.lines_lost, o.transformers_lost
+    );
+    eprintln!("  islands            {:8}", o.islands);
+    eprintln!(
+        "  voltage band       {} (V {:.3}–{:.3} pu)",
+        if o.band_ok {
+            "within 0.9–1.12 pu"
+        } else {
+            "VIOLATED"
+        },
+        o.v_min,
+        o.v_max
+    );
+    Ok(match end {
+        relays::RunEnd::Completed => Ok(()),
+        relays::RunEnd::Collapsed(t) => {
+            Err(SimError::Invalid(format!("collapsed at t = {t:.4} s")))
+        }
+    })
 }
 
 fn write_csv(path: &PathBuf, traj: &Trajectory) -> anyhow::Result<()> {
