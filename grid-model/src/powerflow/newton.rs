@@ -2,15 +2,19 @@
 //!
 //! Unknowns: the angle of every PV and PQ bus and the magnitude of every PQ bus;
 //! equations: the active mismatch at PV/PQ buses and the reactive mismatch at PQ buses.
-//! The sparse Jacobian has a fixed pattern per set of bus roles: it is ordered and
-//! factored symbolically once (faer LU), then restamped in place and refactored
-//! numerically each iteration, without allocation.
+//! The sparse Jacobian has a fixed pattern per set of bus roles, with the variables
+//! numbered in AMD order of the bus graph. Its fill pattern is computed once; each
+//! iteration restamps the values in place and refactors without pivoting and without
+//! allocation (see `lu`). A rejected pivot switches that solve to faer's partially
+//! pivoted sparse LU; the Newton iterate converges to the same tolerance either way.
+
+mod lu;
 
 use faer::c64;
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::mat::MatMut;
 use faer::sparse::linalg::lu::{self as splu, LuSymbolicParams, NumericLu, SymbolicLu};
-use faer::sparse::linalg::SupernodalThreshold;
+use faer::sparse::linalg::{amd, SupernodalThreshold};
 use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Par};
 
@@ -19,6 +23,7 @@ use super::solution::PowerFlowSolution;
 use crate::case::Case;
 use crate::error::GridError;
 use crate::network::{BranchFlow, Topology, Ybus};
+use lu::StaticLu;
 
 const NONE: usize = usize::MAX;
 
@@ -35,8 +40,12 @@ pub struct PfOptions {
     /// Switch PV buses to PQ at their reactive limits and re-solve, like MATPOWER's
     /// `pf.enforce_q_lims = 1` (all violations at once per round). Default false.
     pub enforce_q_limits: bool,
-    /// Factorisation kind for the Jacobian. Default: forced simplicial (fastest on grids).
+    /// Factorisation kind of faer's pivoting LU, when it is used. Default: simplicial.
     pub supernodal: bool,
+    /// Always factor the Jacobian with faer's partially pivoted LU (COLAMD order)
+    /// instead of the static-pivot LU in AMD order. Default false: faer's LU is used
+    /// only after a pivot of the static LU is rejected.
+    pub pivoting: bool,
 }
 
 impl Default for PfOptions {
@@ -47,6 +56,7 @@ impl Default for PfOptions {
             flat_start: false,
             enforce_q_limits: false,
             supernodal: false,
+            pivoting: false,
         }
     }
 }
@@ -97,7 +107,8 @@ pub fn solve_ac_with(
     let mut q_limited = Vec::new();
     // Reactive output fixed at a limit for buses switched to PQ.
     let mut q_fixed: Vec<Option<f64>> = vec![None; n];
-    let mut solver = NewtonSolver::new(ybus, &data.role, opts.supernodal)?;
+    let order = bus_order(ybus);
+    let mut solver = NewtonSolver::new(ybus, &data.role, &order, opts)?;
     let mismatch = loop {
         let out = solver.run(
             ybus,
@@ -117,7 +128,7 @@ pub fn solve_ac_with(
             break max_mis;
         }
         q_limited.extend(switched);
-        solver = NewtonSolver::new(ybus, &data.role, opts.supernodal)?;
+        solver = NewtonSolver::new(ybus, &data.role, &order, opts)?;
     };
     let solution = finish(case, ybus, &data, &vm, &va, iterations, mismatch);
     let deenergised = (0..n).filter(|&b| data.role[b] == BusRole::Off).collect();
@@ -211,13 +222,15 @@ struct NewtonSolver {
     /// Variable index of each bus's angle and magnitude (`NONE` when fixed).
     th: Vec<usize>,
     vv: Vec<usize>,
-    /// Per Ybus value position: Jacobian positions (Pθ, Qθ, PV, QV).
+    /// Per Ybus value position: Jacobian value positions (Pθ, Qθ, PV, QV).
     map: Vec<[usize; 4]>,
-    jac: SparseColMat<usize, f64>,
-    sym: SymbolicLu<usize>,
-    num: NumericLu<usize, f64>,
-    fmem: MemBuffer,
-    smem: MemBuffer,
+    /// Jacobian values on the LU pattern (zero at fill positions).
+    jac: Vec<f64>,
+    lu: StaticLu,
+    /// faer's partially pivoted LU, built when the static pivots are rejected.
+    pivoting: Option<PivotingLu>,
+    use_pivoting: bool,
+    supernodal: bool,
     f: Vec<f64>,
     v: Vec<c64>,
     i: Vec<c64>,
@@ -229,12 +242,105 @@ fn singular(context: &str) -> GridError {
     }
 }
 
+/// Bus elimination order: AMD on the Ybus pattern (natural order if AMD fails).
+fn bus_order(ybus: &Ybus) -> Vec<usize> {
+    let n = ybus.n_bus();
+    let sym = ybus.matrix().symbolic();
+    let mut perm = vec![0usize; n];
+    let mut perm_inv = vec![0usize; n];
+    let req = amd::order_scratch::<usize>(n, sym.compute_nnz());
+    let ok = MemBuffer::try_new(req).is_ok_and(|mut mem| {
+        amd::order(
+            &mut perm,
+            &mut perm_inv,
+            sym,
+            amd::Control::default(),
+            MemStack::new(&mut mem),
+        )
+        .is_ok()
+    });
+    if ok {
+        perm
+    } else {
+        (0..n).collect()
+    }
+}
+
+/// faer's LU (COLAMD order, partial pivoting) of Jᵀ, whose CSC is the Jacobian's CSR.
+struct PivotingLu {
+    jt: SparseColMat<usize, f64>,
+    sym: SymbolicLu<usize>,
+    num: NumericLu<usize, f64>,
+    fmem: MemBuffer,
+    smem: MemBuffer,
+}
+
+impl PivotingLu {
+    fn new(lu: &StaticLu, supernodal: bool) -> Result<Self, GridError> {
+        let (rp, ci) = lu.pattern();
+        let n = rp.len() - 1;
+        let pattern = SymbolicSparseColMat::new_checked(n, n, rp.to_vec(), None, ci.to_vec());
+        let jt = SparseColMat::new(pattern, vec![0.0; ci.len()]);
+        let threshold = if supernodal {
+            SupernodalThreshold::FORCE_SUPERNODAL
+        } else {
+            SupernodalThreshold::FORCE_SIMPLICIAL
+        };
+        let params = LuSymbolicParams {
+            supernodal_flop_ratio_threshold: threshold,
+            ..Default::default()
+        };
+        let sym = splu::factorize_symbolic_lu(jt.symbolic(), params)
+            .map_err(|_| singular("power-flow Jacobian (symbolic)"))?;
+        let fmem =
+            MemBuffer::new(sym.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
+        let smem = MemBuffer::new(sym.solve_transpose_in_place_scratch::<f64>(1, Par::Seq));
+        Ok(PivotingLu {
+            jt,
+            sym,
+            num: NumericLu::new(),
+            fmem,
+            smem,
+        })
+    }
+
+    /// Solves J·x = f in place for the Jacobian values `jac`.
+    fn solve(&mut self, jac: &[f64], f: &mut [f64]) -> Result<(), GridError> {
+        self.jt.val_mut().copy_from_slice(jac);
+        self.sym
+            .factorize_numeric_lu(
+                &mut self.num,
+                self.jt.as_ref(),
+                Par::Seq,
+                MemStack::new(&mut self.fmem),
+                Default::default(),
+            )
+            .map_err(|_| singular("power-flow Jacobian"))?;
+        let lu = splu::LuRef::new_unchecked(&self.sym, &self.num);
+        let n = f.len();
+        let rhs = MatMut::from_column_major_slice_mut(f, n, 1);
+        lu.solve_transpose_in_place_with_conj(
+            Conj::No,
+            rhs,
+            Par::Seq,
+            MemStack::new(&mut self.smem),
+        );
+        Ok(())
+    }
+}
+
 impl NewtonSolver {
-    fn new(ybus: &Ybus, role: &[BusRole], supernodal: bool) -> Result<Self, GridError> {
+    fn new(
+        ybus: &Ybus,
+        role: &[BusRole],
+        order: &[usize],
+        opts: &PfOptions,
+    ) -> Result<Self, GridError> {
         let n = role.len();
+        // Variables numbered in elimination order: θ then |V| of each bus.
         let (mut th, mut vv) = (vec![NONE; n], vec![NONE; n]);
         let mut nvar = 0;
-        for b in 0..n {
+        for &b in order {
             if matches!(role[b], BusRole::Pv | BusRole::Pq) {
                 th[b] = nvar;
                 nvar += 1;
@@ -246,64 +352,78 @@ impl NewtonSolver {
         }
         let (ysym, _) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        // Columns of J in variable order: (row, ybus position, which) triples.
-        let mut col_ptr = vec![0usize; nvar + 1];
-        let mut row_idx = Vec::new();
-        let mut entries: Vec<(usize, usize, usize)> = Vec::new();
-        let mut map = vec![[NONE; 4]; yri.len()];
-        for j in 0..n {
-            for (var, kind) in [(th[j], 0usize), (vv[j], 2usize)] {
-                if var == NONE {
-                    continue;
-                }
-                entries.clear();
-                for p in ycp[j]..ycp[j + 1] {
-                    let i = yri[p];
-                    if th[i] != NONE {
-                        entries.push((th[i], p, kind));
-                    }
-                    if vv[i] != NONE {
-                        entries.push((vv[i], p, kind + 1));
-                    }
-                }
-                entries.sort_unstable();
-                for &(r, p, which) in &entries {
-                    map[p][which] = row_idx.len();
-                    row_idx.push(r);
-                }
-                col_ptr[var + 1] = row_idx.len();
+        // Jacobian pattern by rows (equations); Ybus is structurally symmetric, so the
+        // buses of column i are those coupled to bus i.
+        let mut rows: Vec<(usize, usize)> = vec![(0, 0); nvar];
+        let mut col_idx = Vec::new();
+        for i in (0..n).filter(|&i| th[i] != NONE) {
+            let start = col_idx.len();
+            for &j in &yri[ycp[i]..ycp[i + 1]] {
+                col_idx.extend([th[j], vv[j]].into_iter().filter(|&x| x != NONE));
+            }
+            for var in [th[i], vv[i]].into_iter().filter(|&x| x != NONE) {
+                rows[var] = (start, col_idx.len());
             }
         }
-        let nnz = row_idx.len();
-        let pattern = SymbolicSparseColMat::new_checked(nvar, nvar, col_ptr, None, row_idx);
-        let jac = SparseColMat::new(pattern, vec![0.0; nnz]);
-        let threshold = if supernodal {
-            SupernodalThreshold::FORCE_SUPERNODAL
-        } else {
-            SupernodalThreshold::FORCE_SIMPLICIAL
-        };
-        let params = LuSymbolicParams {
-            supernodal_flop_ratio_threshold: threshold,
-            ..Default::default()
-        };
-        let sym = splu::factorize_symbolic_lu(jac.symbolic(), params)
-            .map_err(|_| singular("power-flow Jacobian (symbolic)"))?;
-        let fmem =
-            MemBuffer::new(sym.factorize_numeric_lu_scratch::<f64>(Par::Seq, Default::default()));
-        let smem = MemBuffer::new(sym.solve_in_place_scratch::<f64>(1, Par::Seq));
+        // The two equations of a bus share their columns: lay the rows out in order.
+        let mut row_ptr = vec![0usize; nvar + 1];
+        let mut cols = Vec::with_capacity(2 * col_idx.len());
+        for (r, &(s, e)) in rows.iter().enumerate() {
+            cols.extend_from_slice(&col_idx[s..e]);
+            row_ptr[r + 1] = cols.len();
+        }
+        let lu = StaticLu::new(nvar, &row_ptr, &cols);
+        let mut map = vec![[NONE; 4]; yri.len()];
+        for j in 0..n {
+            for p in ycp[j]..ycp[j + 1] {
+                let i = yri[p];
+                let slot = |r: usize, c: usize| {
+                    if r == NONE || c == NONE {
+                        NONE
+                    } else {
+                        lu.slot(r, c).unwrap_or(NONE)
+                    }
+                };
+                map[p] = [
+                    slot(th[i], th[j]),
+                    slot(vv[i], th[j]),
+                    slot(th[i], vv[j]),
+                    slot(vv[i], vv[j]),
+                ];
+            }
+        }
         Ok(NewtonSolver {
             th,
             vv,
             map,
-            jac,
-            sym,
-            num: NumericLu::new(),
-            fmem,
-            smem,
+            jac: vec![0.0; lu.nnz()],
+            lu,
+            pivoting: None,
+            use_pivoting: opts.pivoting,
+            supernodal: opts.supernodal,
             f: vec![0.0; nvar],
             v: vec![c64::new(0.0, 0.0); n],
             i: vec![c64::new(0.0, 0.0); n],
         })
+    }
+
+    /// Solves J·x = F in place in `self.f`: the static-pivot LU, or faer's pivoting LU
+    /// from the first rejected pivot on.
+    fn solve_step(&mut self) -> Result<(), GridError> {
+        if !self.use_pivoting {
+            if self.lu.factor(&self.jac).is_ok() {
+                self.lu.solve(&mut self.f);
+                return Ok(());
+            }
+            self.use_pivoting = true;
+        }
+        let lu = match &mut self.pivoting {
+            Some(lu) => lu,
+            None => self
+                .pivoting
+                .insert(PivotingLu::new(&self.lu, self.supernodal)?),
+        };
+        lu.solve(&self.jac, &mut self.f)
     }
 
     /// Fills `self.f` with the mismatch at (vm, va); returns (max |F|, bus of the max).
@@ -351,7 +471,7 @@ impl NewtonSolver {
     fn stamp(&mut self, ybus: &Ybus, data: &BusData, vm: &[f64]) {
         let (ysym, yval) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        let jv = self.jac.val_mut();
+        let jv = &mut self.jac;
         let jj = c64::new(0.0, 1.0);
         for j in 0..self.v.len() {
             if self.th[j] == NONE {
@@ -427,19 +547,7 @@ impl NewtonSolver {
                 });
             }
             self.stamp(ybus, data, vm);
-            self.sym
-                .factorize_numeric_lu(
-                    &mut self.num,
-                    self.jac.as_ref(),
-                    Par::Seq,
-                    MemStack::new(&mut self.fmem),
-                    Default::default(),
-                )
-                .map_err(|_| singular("power-flow Jacobian"))?;
-            let lu = splu::LuRef::new_unchecked(&self.sym, &self.num);
-            let nvar = self.f.len();
-            let rhs = MatMut::from_column_major_slice_mut(&mut self.f, nvar, 1);
-            lu.solve_in_place_with_conj(Conj::No, rhs, Par::Seq, MemStack::new(&mut self.smem));
+            self.solve_step()?;
             if self.f.iter().any(|x| !x.is_finite()) {
                 return Err(singular("power-flow Jacobian"));
             }
@@ -539,4 +647,51 @@ pub fn solution_branch_flows(
     }
     let v = polar(&sol.vm, &sol.va);
     Ok(crate::network::branch_flows(&ybus, &v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::matpower::read_matpower;
+
+    fn case(name: &str) -> Case {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../cases/matpower")
+            .join(format!("{name}.m"));
+        read_matpower(&path).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The static-pivot LU keeps its pivots on case300 and lands on the same
+    /// operating point as faer's pivoting LU.
+    #[test]
+    fn static_lu_matches_pivoting_lu_on_case300() {
+        let case = case("case300");
+        let ybus = Ybus::new(&case).unwrap();
+        let topo = Topology::new(&case);
+        let data = BusData::new(&case, &ybus, &topo);
+        let opts = PfOptions::default();
+        let order = bus_order(&ybus);
+        let mut solver = NewtonSolver::new(&ybus, &data.role, &order, &opts).unwrap();
+        let (mut vm, mut va) = initial_voltage(&case, &data, false);
+        let q_fixed = vec![None; case.buses.len()];
+        let mut its = 0;
+        let mis = solver
+            .run(&ybus, &data, &q_fixed, &mut vm, &mut va, &opts, &mut its)
+            .unwrap();
+        assert!(mis <= opts.tolerance);
+        assert!(!solver.use_pivoting, "a static pivot was rejected");
+        let piv = solve_ac(
+            &case,
+            &PfOptions {
+                pivoting: true,
+                ..opts
+            },
+        )
+        .unwrap();
+        assert_eq!(piv.iterations, its);
+        for b in 0..vm.len() {
+            assert!((vm[b] - piv.vm[b]).abs() < 1e-9, "vm at bus {b}");
+            assert!((va[b] - piv.va[b]).abs() < 1e-9, "va at bus {b}");
+        }
+    }
 }

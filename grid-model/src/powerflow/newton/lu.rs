@@ -1,0 +1,266 @@
+//! Sparse LU without pivoting, in a fixed elimination order, for a structurally
+//! symmetric matrix (the Newton power-flow Jacobian numbered in AMD order of the bus graph).
+//!
+//! The symbolic pass computes the exact fill pattern once: the elimination tree, the row
+//! patterns of L, and U with the transposed pattern, all in one row-wise (CSR) array with
+//! sorted columns. Each numeric factorisation is an in-place row-by-row (IKJ) elimination
+//! over that pattern, without allocation. A pivot that is small against its row, or a
+//! large multiplier, is reported so the caller can fall back to a pivoting LU.
+
+const NONE: usize = usize::MAX;
+
+/// A pivot is rejected below this fraction of the largest entry of its original row.
+const PIVOT_REL: f64 = 1e-6;
+/// A multiplier |l_ik| above this signals element growth.
+const MAX_MULTIPLIER: f64 = 1e6;
+
+/// LU factors L (unit lower) and U sharing one CSR pattern.
+#[derive(Debug, Clone)]
+pub(super) struct StaticLu {
+    row_ptr: Vec<usize>,
+    col_idx: Vec<usize>,
+    /// Position of the diagonal in each row.
+    diag: Vec<usize>,
+    val: Vec<f64>,
+    /// Scratch: position of each column within the row being eliminated.
+    pos: Vec<usize>,
+}
+
+impl StaticLu {
+    /// Symbolic factorisation of the n×n pattern given as CSR rows (any order, duplicates
+    /// allowed); the pattern is symmetrised and the diagonal added.
+    pub(super) fn new(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> Self {
+        let (low_ptr, low_idx) = lower_adjacency(n, row_ptr, col_idx);
+        let parent = etree(n, &low_ptr, &low_idx);
+        // Row patterns of L (the reach of each row's lower entries in the tree).
+        let mut l_ptr = vec![0usize; n + 1];
+        let mut l_idx = Vec::with_capacity(2 * low_idx.len());
+        let mut mark = vec![NONE; n];
+        let mut u_count = vec![0usize; n];
+        for k in 0..n {
+            mark[k] = k;
+            let start = l_idx.len();
+            for &i0 in &low_idx[low_ptr[k]..low_ptr[k + 1]] {
+                let mut i = i0;
+                while i != NONE && mark[i] != k {
+                    mark[i] = k;
+                    l_idx.push(i);
+                    u_count[i] += 1;
+                    i = parent[i];
+                }
+            }
+            l_idx[start..].sort_unstable();
+            l_ptr[k + 1] = l_idx.len();
+        }
+        let mut rp = vec![0usize; n + 1];
+        for i in 0..n {
+            rp[i + 1] = rp[i] + (l_ptr[i + 1] - l_ptr[i]) + 1 + u_count[i];
+        }
+        let nnz = rp[n];
+        let mut ci = vec![0usize; nnz];
+        let mut diag = vec![0usize; n];
+        let mut u_next = vec![0usize; n];
+        for i in 0..n {
+            let len = l_ptr[i + 1] - l_ptr[i];
+            ci[rp[i]..rp[i] + len].copy_from_slice(&l_idx[l_ptr[i]..l_ptr[i + 1]]);
+            diag[i] = rp[i] + len;
+            ci[diag[i]] = i;
+            u_next[i] = diag[i] + 1;
+        }
+        // U(i, k) for each L(k, i): rows k ascending keep each U row sorted.
+        for k in 0..n {
+            for &i in &l_idx[l_ptr[k]..l_ptr[k + 1]] {
+                ci[u_next[i]] = k;
+                u_next[i] += 1;
+            }
+        }
+        StaticLu {
+            row_ptr: rp,
+            col_idx: ci,
+            diag,
+            val: vec![0.0; nnz],
+            pos: vec![0; n],
+        }
+    }
+
+    /// Number of stored entries of L + U.
+    pub(super) fn nnz(&self) -> usize {
+        self.col_idx.len()
+    }
+
+    /// The CSR pattern (row pointers, column indices).
+    pub(super) fn pattern(&self) -> (&[usize], &[usize]) {
+        (&self.row_ptr, &self.col_idx)
+    }
+
+    /// Value position of entry (r, c), if it is in the pattern.
+    pub(super) fn slot(&self, r: usize, c: usize) -> Option<usize> {
+        let (s, e) = (self.row_ptr[r], self.row_ptr[r + 1]);
+        self.col_idx[s..e].binary_search(&c).ok().map(|p| s + p)
+    }
+
+    /// Factors the matrix whose values (on this pattern, zero at fill positions) are `a`.
+    /// Errors with the row of a rejected pivot or multiplier.
+    pub(super) fn factor(&mut self, a: &[f64]) -> Result<(), usize> {
+        self.val.copy_from_slice(a);
+        let (rp, ci, dg) = (&self.row_ptr, &self.col_idx, &self.diag);
+        let pos = &mut self.pos;
+        for i in 0..dg.len() {
+            // Rows above i are final; row i is updated in place through `pos`.
+            let (done, rest) = self.val.split_at_mut(rp[i]);
+            let row = &mut rest[..rp[i + 1] - rp[i]];
+            let cols = &ci[rp[i]..rp[i + 1]];
+            let mut row_max = 0.0f64;
+            for (q, (&c, v)) in cols.iter().zip(row.iter()).enumerate() {
+                pos[c] = q;
+                row_max = row_max.max(v.abs());
+            }
+            for q in 0..dg[i] - rp[i] {
+                let k = cols[q];
+                let l = row[q] / done[dg[k]];
+                if !(l.abs() <= MAX_MULTIPLIER) {
+                    return Err(i);
+                }
+                row[q] = l;
+                if l == 0.0 {
+                    continue;
+                }
+                let u = dg[k] + 1..rp[k + 1];
+                for (&c, &ukc) in ci[u.clone()].iter().zip(&done[u]) {
+                    row[pos[c]] -= l * ukc;
+                }
+            }
+            let u = row[dg[i] - rp[i]];
+            if !(u.abs() > PIVOT_REL * row_max) || !u.is_finite() {
+                return Err(i);
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves L·U·x = b in place (after a successful [`StaticLu::factor`]).
+    pub(super) fn solve(&self, b: &mut [f64]) {
+        let (rp, ci, dg, val) = (&self.row_ptr, &self.col_idx, &self.diag, &self.val);
+        for i in 0..dg.len() {
+            let mut s = b[i];
+            for p in rp[i]..dg[i] {
+                s -= val[p] * b[ci[p]];
+            }
+            b[i] = s;
+        }
+        for i in (0..dg.len()).rev() {
+            let mut s = b[i];
+            for p in dg[i] + 1..rp[i + 1] {
+                s -= val[p] * b[ci[p]];
+            }
+            b[i] = s / val[dg[i]];
+        }
+    }
+}
+
+/// For each row k, the columns i < k of the symmetrised pattern (CSR, may repeat).
+fn lower_adjacency(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut count = vec![0usize; n + 1];
+    let entries = || {
+        (0..n).flat_map(move |r| {
+            col_idx[row_ptr[r]..row_ptr[r + 1]]
+                .iter()
+                .filter(move |&&c| c != r)
+                .map(move |&c| (r.max(c), r.min(c)))
+        })
+    };
+    for (hi, _) in entries() {
+        count[hi + 1] += 1;
+    }
+    for k in 0..n {
+        count[k + 1] += count[k];
+    }
+    let mut next = count.clone();
+    let mut idx = vec![0usize; count[n]];
+    for (hi, lo) in entries() {
+        idx[next[hi]] = lo;
+        next[hi] += 1;
+    }
+    (count, idx)
+}
+
+/// Elimination tree of the symmetric pattern (Liu's algorithm with path compression).
+fn etree(n: usize, low_ptr: &[usize], low_idx: &[usize]) -> Vec<usize> {
+    let mut parent = vec![NONE; n];
+    let mut ancestor = vec![NONE; n];
+    for k in 0..n {
+        for &i0 in &low_idx[low_ptr[k]..low_ptr[k + 1]] {
+            let mut i = i0;
+            while i != NONE && i < k {
+                let next = ancestor[i];
+                ancestor[i] = k;
+                if next == NONE {
+                    parent[i] = k;
+                }
+                i = next;
+            }
+        }
+    }
+    parent
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A = tridiagonal plus a corner coupling (fill in the last row/column), unsymmetric values.
+    fn example() -> (usize, Vec<Vec<(usize, f64)>>) {
+        let n = 6;
+        let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        for i in 0..n {
+            rows[i].push((i, 4.0 + i as f64));
+            if i + 1 < n {
+                rows[i].push((i + 1, -1.0 - 0.1 * i as f64));
+                rows[i + 1].push((i, -0.5));
+            }
+        }
+        rows[0].push((n - 1, 0.7));
+        rows[n - 1].push((0, -0.3));
+        (n, rows)
+    }
+
+    #[test]
+    fn solves_with_fill_against_dense_product() {
+        let (n, rows) = example();
+        let mut rp = vec![0];
+        let mut ci = Vec::new();
+        for r in &rows {
+            ci.extend(r.iter().map(|e| e.0));
+            rp.push(ci.len());
+        }
+        let mut lu = StaticLu::new(n, &rp, &ci);
+        assert!(lu.nnz() > ci.len(), "the corner coupling must create fill");
+        let mut a = vec![0.0; lu.nnz()];
+        for (r, row) in rows.iter().enumerate() {
+            for &(c, v) in row {
+                a[lu.slot(r, c).unwrap()] += v;
+            }
+        }
+        lu.factor(&a).unwrap();
+        let x_true: Vec<f64> = (0..n).map(|i| 1.0 + i as f64 * 0.25).collect();
+        let mut b: Vec<f64> = rows
+            .iter()
+            .map(|row| row.iter().map(|&(c, v)| v * x_true[c]).sum())
+            .collect();
+        lu.solve(&mut b);
+        for (x, t) in b.iter().zip(&x_true) {
+            assert!((x - t).abs() < 1e-12, "{x} vs {t}");
+        }
+    }
+
+    #[test]
+    fn zero_pivot_is_rejected() {
+        let rp = [0, 2, 4];
+        let ci = [0, 1, 0, 1];
+        let mut lu = StaticLu::new(2, &rp, &ci);
+        let mut a = vec![0.0; lu.nnz()];
+        a[lu.slot(0, 1).unwrap()] = 1.0;
+        a[lu.slot(1, 0).unwrap()] = 1.0;
+        assert_eq!(lu.factor(&a), Err(0));
+    }
+}
