@@ -26,6 +26,9 @@ fn main() -> ExitCode {
         Command::Switch(a) => cmd::reproduce::run_switch(&a),
         Command::Islands(a) => cmd::islands::run(&a),
         Command::N1Limits(a) => cmd::n1_limits::run(&a),
+        Command::Sweep(a) => cmd::sweep::run(&a),
+        Command::Merge(a) => cmd::merge::run(&a),
+        Command::Report(a) => cmd::report::run(&a),
     };
     match result {
         Ok(cmd::Outcome::Success) => ExitCode::SUCCESS,

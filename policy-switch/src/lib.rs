@@ -15,8 +15,8 @@ mod mdp;
 mod process;
 mod reward;
 mod rollout;
-mod switching;
 mod sweep;
+mod switching;
 mod timeline;
 
 pub use enumerate::{enumerate, Cell, Sequence};
@@ -28,10 +28,10 @@ pub use mdp::{
 pub use process::Mdp;
 pub use reward::{stage_reward, terminal_reward, value, ValueKind};
 pub use rollout::{estimate, rollout, Estimate, Rollout};
-pub use switching::{argmax, switch, DecisionRecord, SwitchConfig, SwitchRun};
 pub use sweep::{
     branch_id, contingency_list, merge_records, pending, read_records, run_contingency, run_sweep,
     trip_events, Contingency, ContingencySet, ExperimentRecord, JsonlWriter, MergeCheck,
     OutcomeType, Shard, SweepBase, SweepConfig, SweepError, SweepRecord,
 };
+pub use switching::{argmax, switch, DecisionRecord, SwitchConfig, SwitchRun};
 pub use timeline::{replay, TimelinePoint};

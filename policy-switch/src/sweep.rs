@@ -187,9 +187,10 @@ pub fn contingency_list(
 ) -> Result<Vec<Contingency>, SweepError> {
     let branches = resolvable_branches(case);
     let pairs = || {
-        branches.iter().enumerate().flat_map(|(k, &a)| {
-            branches[k + 1..].iter().map(move |&b| vec![a, b])
-        })
+        branches
+            .iter()
+            .enumerate()
+            .flat_map(|(k, &a)| branches[k + 1..].iter().map(move |&b| vec![a, b]))
     };
     let lists: Vec<Vec<usize>> = match set {
         ContingencySet::AllN1 => branches.iter().map(|&b| vec![b]).collect(),
@@ -530,7 +531,9 @@ where
         return Err(SweepError::Args("--jobs must be ≥ 1".into()));
     }
     if let Some(&bad) = todo.iter().find(|&&k| k >= list.len()) {
-        return Err(SweepError::Args(format!("no contingency {bad} in the list")));
+        return Err(SweepError::Args(format!(
+            "no contingency {bad} in the list"
+        )));
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.jobs)
@@ -553,7 +556,8 @@ pub fn pending(
 ) -> Result<Vec<usize>, SweepError> {
     let mut have = vec![false; list.len()];
     for r in done {
-        let fits = r.total == list.len() && list.get(r.index).is_some_and(|c| c.ids == r.contingency);
+        let fits =
+            r.total == list.len() && list.get(r.index).is_some_and(|c| c.ids == r.contingency);
         if !fits {
             return Err(SweepError::Inconsistent(format!(
                 "record {} ({}) does not belong to this contingency list of {}: \
@@ -681,7 +685,10 @@ pub fn merge_records(
     let Some(total) = records.first().map(|r| r.total) else {
         return Ok((Vec::new(), MergeCheck::default()));
     };
-    if let Some(r) = records.iter().find(|r| r.total != total || r.index >= total) {
+    if let Some(r) = records
+        .iter()
+        .find(|r| r.total != total || r.index >= total)
+    {
         return Err(SweepError::Inconsistent(format!(
             "record {} claims a list of {} contingencies, others {total}: not one sweep",
             r.index, r.total
@@ -698,7 +705,9 @@ pub fn merge_records(
         }
     }
     check.gaps = (0..total).filter(|&k| slots[k].is_none()).collect();
-    check.duplicates.dedup();
-    check.conflicts.dedup();
+    for v in [&mut check.duplicates, &mut check.conflicts] {
+        v.sort_unstable();
+        v.dedup();
+    }
     Ok((slots.into_iter().flatten().collect(), check))
 }

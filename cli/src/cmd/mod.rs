@@ -1,10 +1,13 @@
 //! One module per subcommand.
 
 pub mod islands;
+pub mod merge;
 pub mod n1_limits;
 pub mod pf;
+pub mod report;
 pub mod reproduce;
 pub mod simulate;
+pub mod sweep;
 
 /// How a command ended when it did not fail outright.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

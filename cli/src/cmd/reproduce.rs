@@ -16,8 +16,8 @@ use grid_model::io::read_case;
 use grid_model::powerflow::{solve_ac, PfOptions};
 use grid_model::Case;
 use policy_switch::{
-    replay, run_experiments, Exogenous, MdpConfig, Report, SwitchConfig, ValueKind, World,
-    WorldSpec,
+    replay, run_experiments, Exogenous, MdpConfig, Report, SweepBase, SwitchConfig, ValueKind,
+    World,
 };
 use ras_policies::{build_policies, IslandingLevels, IslandingOptions};
 
@@ -91,20 +91,20 @@ fn relay_settings(engine: &EngineArgs) -> anyhow::Result<relays::Settings> {
     relays::Settings::read(path).with_context(|| format!("relay settings {}", path.display()))
 }
 
-fn progress(msg: &str, t0: Instant) {
+pub(crate) fn progress(msg: &str, t0: Instant) {
     eprintln!("[{:7.2} s] {msg}", t0.elapsed().as_secs_f64());
 }
 
-fn run_engine(
+/// Builds the contingency-independent parts of an engine run once: power flow, dynamic
+/// model, N-1 line limits, islanding levels and the policy set (shared by `switch`,
+/// `reproduce` and `sweep`).
+pub fn build_base(
     case: &Case,
     dyn_data: DynamicData,
-    contingency: Vec<EventSpec>,
     policy_list: &str,
-    subsets: &[Vec<usize>],
     engine: &EngineArgs,
-    out: &Path,
-) -> anyhow::Result<Outcome> {
-    let t0 = Instant::now();
+    t0: Instant,
+) -> anyhow::Result<SweepBase> {
     let pf = solve_ac(case, &PfOptions::default()).context("power flow")?;
     let built = build(case, &dyn_data, &pf, &DynamicOptions::default())
         .context("building the dynamic model")?;
@@ -134,7 +134,7 @@ fn run_engine(
         },
         ..Default::default()
     };
-    let world = World::new(WorldSpec {
+    Ok(SweepBase {
         case: case.clone(),
         dyn_data: Some(dyn_data),
         built,
@@ -142,9 +142,23 @@ fn run_engine(
         relays: relay_settings(engine)?,
         limits: Some(limits),
         policies,
-        contingency,
         config,
-    })?;
+    })
+}
+
+fn run_engine(
+    case: &Case,
+    dyn_data: DynamicData,
+    contingency: Vec<EventSpec>,
+    policy_list: &str,
+    subsets: &[Vec<usize>],
+    engine: &EngineArgs,
+    out: &Path,
+) -> anyhow::Result<Outcome> {
+    let t0 = Instant::now();
+    let base = build_base(case, dyn_data, policy_list, engine, t0)?;
+    let names: Vec<String> = base.policies.iter().map(|p| p.name()).collect();
+    let world = base.world(contingency)?;
     let mut w = world.worker()?;
     let Some(s0) = world.initial_state(&mut w)? else {
         println!("The band 0.9–1.12 pu holds after the contingency: no remedial action is needed.");

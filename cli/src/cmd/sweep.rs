@@ -1,0 +1,220 @@
+//! `gridswitch sweep`: policy switching over a list of contingencies (all N-1, all N-2 or
+//! random N-2), one JSON line per contingency, with shards, resume and a progress bar.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use grid_model::io::dyr::read_dyr;
+use grid_model::io::read_case;
+use indicatif::{ProgressBar, ProgressStyle};
+use policy_switch::{
+    contingency_list, pending, run_sweep, ContingencySet, JsonlWriter, OutcomeType, Shard,
+    SweepConfig, SweepRecord, SwitchConfig,
+};
+
+use super::reproduce::{build_base, progress};
+use super::Outcome;
+use crate::args::EngineArgs;
+
+/// Arguments of `gridswitch sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
+    pub case: PathBuf,
+    /// Dynamic data (PSS/E `.dyr`).
+    #[arg(long)]
+    pub dyr: PathBuf,
+    /// Contingency list: `all-n2`, `all-n1` or `random:N` (N-2 pairs drawn from --seed).
+    #[arg(long, default_value = "all-n2")]
+    pub contingencies: String,
+    /// Policy set, e.g. `I,LS`.
+    #[arg(long, default_value = "I,LS")]
+    pub policies: String,
+    /// Decision horizon after the first dispatch, s: ⌈T / dispatch⌉ stages (overrides
+    /// --stages).
+    #[arg(long)]
+    pub horizon: Option<f64>,
+    /// Threads across contingencies (default: every core).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only shard `i/k` (0 ≤ i < k): the contingencies at positions ≡ i mod k.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Time of the branch trips, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub t_trip: f64,
+    /// Results file (JSON Lines, one contingency a line).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue the results file: skip the contingencies it already holds.
+    #[arg(long)]
+    pub resume: bool,
+    /// Engine settings.
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// Runs `gridswitch sweep`.
+pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
+    let t0 = Instant::now();
+    let set: ContingencySet = args.contingencies.parse()?;
+    let shard = match &args.shard {
+        Some(s) => s.parse::<Shard>()?,
+        None => Shard::ALL,
+    };
+    let jobs = match args.jobs {
+        Some(0) => bail!("--jobs must be ≥ 1"),
+        Some(j) => j,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let stages = stages(args)?;
+    if !(args.t_trip.is_finite() && args.t_trip >= 0.0) {
+        bail!("--t-trip must be a time ≥ 0");
+    }
+    let case = read_case(&args.case).with_context(|| format!("reading {}", args.case.display()))?;
+    let dyn_data =
+        read_dyr(&args.dyr, &case).with_context(|| format!("reading {}", args.dyr.display()))?;
+    let list = contingency_list(&case, set, args.engine.seed)?;
+    let (writer, done) = JsonlWriter::open(&args.out, args.resume)?;
+    let todo = pending(&list, shard, &done)?;
+    let mut base = build_base(&case, dyn_data, &args.policies, &args.engine, t0)?;
+    base.config.stages = stages;
+    progress(
+        &format!(
+            "{} contingencies, shard {}/{}: {} to run ({} already in {}), {} stages, {jobs} threads",
+            list.len(),
+            shard.index,
+            shard.count,
+            todo.len(),
+            done.len(),
+            args.out.display(),
+            stages
+        ),
+        t0,
+    );
+    let cfg = SweepConfig {
+        switch: SwitchConfig {
+            rollouts: args.engine.rollouts,
+            seed: args.engine.seed,
+        },
+        t_trip: args.t_trip,
+        jobs,
+    };
+    let meter = Meter::new(todo.len());
+    run_sweep(&base, &list, &todo, &cfg, |rec| {
+        writer.write(&rec)?;
+        meter.tick(&rec);
+        Ok(())
+    })?;
+    meter.finish();
+    progress(
+        &format!(
+            "done: {}; results in {}",
+            meter.summary(),
+            args.out.display()
+        ),
+        t0,
+    );
+    Ok(Outcome::Success)
+}
+
+fn stages(args: &SweepArgs) -> anyhow::Result<usize> {
+    let d = args.engine.dispatch;
+    if !(d.is_finite() && d > 0.0) {
+        bail!("--dispatch must be > 0");
+    }
+    let Some(h) = args.horizon else {
+        if args.engine.stages == 0 {
+            bail!("--stages must be ≥ 1");
+        }
+        return Ok(args.engine.stages);
+    };
+    if !(h.is_finite() && h > 0.0) {
+        bail!("--horizon must be > 0 s");
+    }
+    Ok(((h / d) - 1e-9).ceil().max(1.0) as usize)
+}
+
+/// Progress: an indicatif bar on a terminal, plain periodic lines otherwise.
+struct Meter {
+    bar: Option<ProgressBar>,
+    total: usize,
+    done: AtomicUsize,
+    counts: Mutex<[usize; 5]>,
+    start: Instant,
+    last_line: Mutex<Instant>,
+}
+
+impl Meter {
+    fn new(total: usize) -> Self {
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = ProgressBar::new(total as u64);
+            let style = ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} {per_sec} ETA {eta} {msg}",
+            )
+            .map(|s| s.progress_chars("=> "))
+            .unwrap_or_else(|_| ProgressStyle::default_bar());
+            bar.set_style(style);
+            bar
+        });
+        Meter {
+            bar,
+            total,
+            done: AtomicUsize::new(0),
+            counts: Mutex::new([0; 5]),
+            start: Instant::now(),
+            last_line: Mutex::new(Instant::now()),
+        }
+    }
+
+    fn tick(&self, rec: &SweepRecord) {
+        let k = match rec.outcome {
+            OutcomeType::Stable => 0,
+            OutcomeType::Saved => 1,
+            OutcomeType::NotSaved => 2,
+            OutcomeType::Collapsed => 3,
+            OutcomeType::NumericalFailure => 4,
+        };
+        if let Ok(mut c) = self.counts.lock() {
+            c[k] += 1;
+        }
+        let n = self.done.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(bar) = &self.bar {
+            bar.set_message(self.summary());
+            bar.inc(1);
+            return;
+        }
+        let Ok(mut last) = self.last_line.lock() else {
+            return;
+        };
+        if last.elapsed() >= Duration::from_secs(10) || n == self.total {
+            *last = Instant::now();
+            let t = self.start.elapsed().as_secs_f64();
+            let rate = n as f64 / t.max(1e-9);
+            let eta = (self.total - n) as f64 / rate.max(1e-9);
+            eprintln!(
+                "{n}/{} contingencies, {rate:.1}/s, ETA {eta:.0} s ({})",
+                self.total,
+                self.summary()
+            );
+        }
+    }
+
+    fn summary(&self) -> String {
+        let c = self.counts.lock().map(|c| *c).unwrap_or_default();
+        format!(
+            "stable {} saved {} not_saved {} collapsed {} failed {}",
+            c[0], c[1], c[2], c[3], c[4]
+        )
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish();
+        }
+    }
+}

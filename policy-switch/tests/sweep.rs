@@ -1,0 +1,274 @@
+//! Contingency sweeps on IEEE 39 (the paper data): contingency lists, shards, determinism
+//! across thread counts and shard splits, resume after an interrupted run, and the merge.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex, OnceLock};
+
+use grid_model::dynamics::build::{build, DynamicOptions};
+use grid_model::dynamics::sim::SimOptions;
+use grid_model::io::dyr::read_dyr;
+use grid_model::io::psse_raw::read_raw;
+use grid_model::powerflow::{solve_ac, PfOptions};
+use policy_switch::{
+    contingency_list, merge_records, pending, read_records, run_sweep, Contingency, ContingencySet,
+    JsonlWriter, MdpConfig, OutcomeType, Shard, SweepBase, SweepConfig, SweepError, SweepRecord,
+    SwitchConfig,
+};
+use ras_policies::{build_policies, IslandingLevels, IslandingOptions};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+struct Fixture {
+    base: SweepBase,
+    list: Vec<Contingency>,
+    /// Three consecutive positions starting at the paper's N-2 (19–20 and 2–25).
+    todo: Vec<usize>,
+    cfg: SweepConfig,
+    /// The records of a single sequential run over `todo`, in list order.
+    baseline: Vec<SweepRecord>,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: OnceLock<Fixture> = OnceLock::new();
+    F.get_or_init(|| {
+        let case = read_raw(&repo().join("cases/ieee39/ieee39_paper.raw")).unwrap();
+        let dyn_data = read_dyr(&repo().join("cases/ieee39/ieee39_paper.dyr"), &case).unwrap();
+        let pf = solve_ac(&case, &PfOptions::default()).unwrap();
+        let built = build(&case, &dyn_data, &pf, &DynamicOptions::default()).unwrap();
+        let limits = relays::n1_limits(&case, 0.10, &PfOptions::default()).unwrap();
+        let levels =
+            Arc::new(IslandingLevels::compute(&case, &IslandingOptions::default()).unwrap());
+        let list = contingency_list(&case, ContingencySet::AllN2, 7).unwrap();
+        let is =
+            |id: &str, a: &str, b: &str| id == format!("{a}-{b}-1") || id == format!("{b}-{a}-1");
+        let paper = list
+            .iter()
+            .position(|c| is(&c.ids[0], "2", "25") && is(&c.ids[1], "19", "20"))
+            .or_else(|| {
+                list.iter()
+                    .position(|c| is(&c.ids[1], "2", "25") && is(&c.ids[0], "19", "20"))
+            })
+            .expect("the paper's N-2 is in the list");
+        let base = SweepBase {
+            case,
+            dyn_data: Some(dyn_data),
+            built,
+            sim_opts: SimOptions::default(),
+            relays: relays::Settings::default(),
+            limits: Some(limits),
+            policies: build_policies("I,LS", Some(&levels)).unwrap(),
+            // Two stages keep the debug-mode test short.
+            config: MdpConfig {
+                stages: 2,
+                ..MdpConfig::default()
+            },
+        };
+        let cfg = SweepConfig {
+            switch: SwitchConfig::default(),
+            t_trip: 1.0,
+            jobs: 1,
+        };
+        let todo: Vec<usize> = (paper..paper + 3).map(|k| k % list.len()).collect();
+        let baseline = collect(&base, &list, &todo, &cfg);
+        Fixture {
+            base,
+            list,
+            todo,
+            cfg,
+            baseline,
+        }
+    })
+}
+
+/// Runs `todo` and returns the records in list order, wall time zeroed.
+fn collect(
+    base: &SweepBase,
+    list: &[Contingency],
+    todo: &[usize],
+    cfg: &SweepConfig,
+) -> Vec<SweepRecord> {
+    let out = Mutex::new(Vec::new());
+    run_sweep(base, list, todo, cfg, |r| {
+        out.lock().unwrap().push(r.without_timing());
+        Ok(())
+    })
+    .unwrap();
+    let mut v = out.into_inner().unwrap();
+    v.sort_by_key(|r| r.index);
+    v
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("gridswitch-sweep-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+#[test]
+fn contingency_lists_are_complete_and_seeded() {
+    let case = read_raw(&repo().join("cases/ieee39/ieee39_paper.raw")).unwrap();
+    let n1 = contingency_list(&case, ContingencySet::AllN1, 0).unwrap();
+    let n2 = contingency_list(&case, ContingencySet::AllN2, 0).unwrap();
+    let m = n1.len();
+    assert!(m >= 40, "IEEE 39 has 46 branches, {m} resolvable");
+    assert_eq!(n2.len(), m * (m - 1) / 2);
+    assert!(n2
+        .iter()
+        .enumerate()
+        .all(|(k, c)| c.index == k && c.branches.len() == 2 && c.branches[0] != c.branches[1]));
+    let r1 = contingency_list(&case, ContingencySet::Random(25), 3).unwrap();
+    let r2 = contingency_list(&case, ContingencySet::Random(25), 3).unwrap();
+    let r3 = contingency_list(&case, ContingencySet::Random(25), 4).unwrap();
+    assert_eq!(r1, r2);
+    assert_ne!(r1, r3);
+    let mut pairs: Vec<&Vec<usize>> = r1.iter().map(|c| &c.branches).collect();
+    pairs.sort();
+    pairs.dedup();
+    assert_eq!(pairs.len(), 25, "random pairs are distinct");
+    assert!(r1.iter().all(|c| n2.iter().any(|d| d.ids == c.ids)));
+    assert!(contingency_list(&case, ContingencySet::Random(n2.len() + 1), 0).is_err());
+    for bad in ["random:0", "random:x", "n3", ""] {
+        assert!(bad.parse::<ContingencySet>().is_err(), "{bad}");
+    }
+    assert_eq!(
+        "random:5".parse::<ContingencySet>().unwrap(),
+        ContingencySet::Random(5)
+    );
+}
+
+#[test]
+fn shards_partition_the_list() {
+    for bad in ["3/3", "1/0", "a/2", "1", "-1/2"] {
+        assert!(bad.parse::<Shard>().is_err(), "{bad}");
+    }
+    let shards: Vec<Shard> = (0..3).map(|i| format!("{i}/3").parse().unwrap()).collect();
+    for k in 0..100 {
+        assert_eq!(shards.iter().filter(|s| s.contains(k)).count(), 1);
+    }
+}
+
+#[test]
+fn same_records_at_any_thread_count_and_shard_split() {
+    let f = fixture();
+    assert_eq!(f.baseline.len(), 3);
+    let paper = &f.baseline[0];
+    assert_ne!(paper.outcome, OutcomeType::Stable, "{paper:?}");
+    assert_ne!(paper.outcome, OutcomeType::NumericalFailure, "{paper:?}");
+    for key in ["I", "LS", "I+LS"] {
+        assert!(paper.experiments.contains_key(key), "{key}: {paper:?}");
+    }
+    // A deterministic MDP: one rollout is exact and Theorem 1 holds exactly.
+    let gap = paper.theorem1_gap.unwrap();
+    assert!(gap >= -1e-12, "V_PS − max V_i = {gap}");
+    assert!(paper.rollouts > 0);
+
+    let two = SweepConfig { jobs: 2, ..f.cfg };
+    assert_eq!(collect(&f.base, &f.list, &f.todo, &two), f.baseline);
+
+    let mut sharded = Vec::new();
+    for i in 0..3 {
+        let shard = Shard { index: i, count: 3 };
+        let todo: Vec<usize> = f
+            .todo
+            .iter()
+            .copied()
+            .filter(|&k| shard.contains(k))
+            .collect();
+        assert_eq!(todo.len(), 1);
+        sharded.extend(collect(&f.base, &f.list, &todo, &f.cfg));
+    }
+    let (merged, check) = merge_records(sharded).unwrap();
+    assert!(check.conflicts.is_empty() && check.duplicates.is_empty());
+    let merged: Vec<SweepRecord> = merged
+        .into_iter()
+        .filter(|r| f.todo.contains(&r.index))
+        .collect();
+    assert_eq!(merged, f.baseline);
+}
+
+#[test]
+fn resume_after_an_interrupted_run_equals_an_uninterrupted_one() {
+    let f = fixture();
+    let path = tmp("resume.jsonl");
+    // First run: "killed" after its first record, mid-way through writing the second.
+    {
+        let (w, done) = JsonlWriter::open(&path, false).unwrap();
+        assert!(done.is_empty());
+        let res = run_sweep(&f.base, &f.list, &f.todo, &f.cfg, |r| {
+            w.write(&r)?;
+            Err(SweepError::Args("killed".into()))
+        });
+        assert!(res.is_err());
+    }
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.lines().count(), 1);
+    text.push_str("{\"index\": 12, \"total\": 10");
+    std::fs::write(&path, text).unwrap();
+
+    assert!(
+        JsonlWriter::open(&path, false).is_err(),
+        "an existing output needs --resume"
+    );
+    let (w, done) = JsonlWriter::open(&path, true).unwrap();
+    assert_eq!(done.len(), 1, "the torn line is dropped");
+    let all = pending(&f.list, Shard::ALL, &done).unwrap();
+    assert_eq!(all.len(), f.list.len() - 1);
+    let todo: Vec<usize> = f.todo.iter().copied().filter(|k| all.contains(k)).collect();
+    assert_eq!(todo.len(), 2);
+    run_sweep(&f.base, &f.list, &todo, &f.cfg, |r| w.write(&r)).unwrap();
+    drop(w);
+
+    let records = read_records(&path).unwrap();
+    let (merged, check) = merge_records(records).unwrap();
+    assert!(check.duplicates.is_empty() && check.conflicts.is_empty());
+    let got: Vec<SweepRecord> = merged.iter().map(SweepRecord::without_timing).collect();
+    assert_eq!(got, f.baseline);
+    assert!(merged.iter().all(|r| r.wall_s > 0.0));
+
+    // Records of another list are refused.
+    let other = contingency_list(&f.base.case, ContingencySet::AllN1, 0).unwrap();
+    assert!(pending(&other, Shard::ALL, &merged).is_err());
+}
+
+fn synthetic(index: usize, total: usize, value: f64) -> SweepRecord {
+    SweepRecord {
+        index,
+        total,
+        contingency: vec![format!("{index}-99-1")],
+        outcome: OutcomeType::Saved,
+        t_first_dispatch: Some(2.0),
+        experiments: BTreeMap::new(),
+        theorem1_gap: Some(value),
+        rollouts: 4,
+        error: None,
+        wall_s: index as f64,
+    }
+}
+
+#[test]
+fn merge_reports_duplicates_conflicts_and_gaps() {
+    let recs = vec![
+        synthetic(2, 5, 0.0),
+        synthetic(0, 5, 0.0),
+        synthetic(0, 5, 0.0),
+        synthetic(3, 5, 0.0),
+        synthetic(3, 5, 0.1),
+    ];
+    let (merged, check) = merge_records(recs).unwrap();
+    assert_eq!(
+        merged.iter().map(|r| r.index).collect::<Vec<_>>(),
+        [0, 2, 3]
+    );
+    assert_eq!(check.duplicates, [0]);
+    assert_eq!(check.conflicts, [3]);
+    assert_eq!(check.gaps, [1, 4]);
+    assert!(!check.is_complete());
+    assert!(merge_records(vec![synthetic(0, 5, 0.0), synthetic(1, 6, 0.0)]).is_err());
+    let (_, ok) = merge_records((0..3).map(|k| synthetic(k, 3, 0.0)).collect()).unwrap();
+    assert!(ok.is_complete());
+}
