@@ -468,7 +468,7 @@ impl Integrator {
         let (max_iter, max_stale) = (o.max_iterations, o.max_stale_iterations);
         let (contraction, divergence, res_tol) =
             (o.contraction_threshold, o.divergence_rate, o.residual_tol);
-        if self.lu_coeff != mode.coeff() {
+        if !same_coeff(self.lu_coeff, mode.coeff()) {
             self.lu_valid = false;
         }
         let mut rnorm = self.eval_residual(p, state, t1, mode)?;
@@ -725,4 +725,15 @@ fn is_recoverable(e: &DaeError) -> bool {
             | DaeError::NonFinite { .. }
             | DaeError::SingularJacobian { .. }
     )
+}
+
+/// Whether a held factorisation's Newton-matrix coefficient still serves: equal up to the
+/// rounding of `h = t_end − t` (a step recomputed from times can differ from the nominal
+/// step in its last bits, which must not force a refactorisation).
+fn same_coeff(held: Option<f64>, wanted: Option<f64>) -> bool {
+    match (held, wanted) {
+        (Some(a), Some(b)) => (a - b).abs() <= 1e-12 * a.abs().max(b.abs()),
+        (None, None) => true,
+        _ => false,
+    }
 }

@@ -13,7 +13,7 @@ use crate::error::DaeError;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LuKind {
     /// Left-looking simplicial LU. The default: fastest for grid Jacobians of a few
-    /// thousand unknowns (see `docs/BENCHMARKS-dae-solver.md`).
+    /// thousand unknowns (see `docs/BENCHMARKS.md`, section dae-solver).
     #[default]
     Simplicial,
     /// Supernodal LU (dense kernels on column blocks).
