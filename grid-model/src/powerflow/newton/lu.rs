@@ -118,7 +118,7 @@ impl StaticLu {
             for q in 0..dg[i] - rp[i] {
                 let k = cols[q];
                 let l = row[q] / done[dg[k]];
-                if !(l.abs() <= MAX_MULTIPLIER) {
+                if l.is_nan() || l.abs() > MAX_MULTIPLIER {
                     return Err(i);
                 }
                 row[q] = l;
@@ -131,7 +131,7 @@ impl StaticLu {
                 }
             }
             let u = row[dg[i] - rp[i]];
-            if !(u.abs() > PIVOT_REL * row_max) || !u.is_finite() {
+            if !u.is_finite() || u.abs() <= PIVOT_REL * row_max {
                 return Err(i);
             }
         }
