@@ -43,15 +43,19 @@ pub fn save(path: &Path, fig: &impl Figure) -> anyhow::Result<()> {
     let result = match ext.as_deref() {
         Some("svg") => {
             let root = SVGBackend::new(path, fig.size()).into_drawing_area();
-            fig.render(&root).and_then(|()| root.present().map_err(Into::into))
+            fig.render(&root)
+                .and_then(|()| root.present().map_err(Into::into))
         }
         Some("png") => {
             let root = BitMapBackend::new(path, fig.size()).into_drawing_area();
-            fig.render(&root).and_then(|()| root.present().map_err(Into::into))
+            fig.render(&root)
+                .and_then(|()| root.present().map_err(Into::into))
         }
         _ => return Err(anyhow!("plot file must end in .svg or .png")),
     };
-    result.map_err(|e| anyhow!("{e}")).with_context(|| format!("drawing {}", path.display()))
+    result
+        .map_err(|e| anyhow!("{e}"))
+        .with_context(|| format!("drawing {}", path.display()))
 }
 
 /// One panel: columns whose names start with `prefix`, against time.
@@ -121,7 +125,8 @@ fn draw_panel<DB: DrawingBackend>(
 ) -> Result<(), PlotError>
 where
     DB::ErrorType: 'static,
-{    let cols: Vec<usize> = (0..traj.names.len())
+{
+    let cols: Vec<usize> = (0..traj.names.len())
         .filter(|&c| traj.names[c].starts_with(panel.prefix))
         .collect();
     let (t0, t1) = (

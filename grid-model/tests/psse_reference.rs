@@ -14,14 +14,25 @@ use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
 
 fn dir(model: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/data/reference/psse").join(model)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/data/reference/psse")
+        .join(model)
 }
 
 fn run(model: &str, dyr: &str, swing: SwingForm) -> Trajectory {
     let case = read_raw(&dir(model).join("ThreeBusMulti.raw")).unwrap();
     let dyn_data = read_dyr(&dir(model).join(dyr), &case).unwrap();
     let pf = solve_ac(&case, &PfOptions::default()).unwrap();
-    let built = build(&case, &dyn_data, &pf, &DynamicOptions { swing, ..Default::default() }).unwrap();
+    let built = build(
+        &case,
+        &dyn_data,
+        &pf,
+        &DynamicOptions {
+            swing,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let mut sim =
         Simulation::new(built.dae, built.x0, built.y0, 0.0, SimOptions::default()).unwrap();
     let trip: EventSpec = "trip:101-102-1:1.0".parse().unwrap();
@@ -63,14 +74,20 @@ fn genrou_rotor_angle_matches_psse_with_the_power_form_swing() {
     );
     eprintln!("GENROU δ: PSS/E form {g_psse:.2e}°, torque form {g_torque:.2e}°");
     assert!(g_psse < 0.02, "PSS/E-form δ gap {g_psse}°");
-    assert!(g_torque > 3.0 * g_psse, "the torque form should be visibly worse");
+    assert!(
+        g_torque > 3.0 * g_psse,
+        "the torque form should be visibly worse"
+    );
 }
 
 #[test]
 fn sexs_voltage_and_field_match_psse() {
     let rows = psse_rows(&dir("SEXS").join("SEXS_RESULTS.csv"));
     let traj = run("SEXS", "ThreeBus_SEXS.dyr", SwingForm::Psse);
-    let (dv, de) = (gap(&traj, "V_102", &rows, 1, 1.0), gap(&traj, "efd_102", &rows, 6, 1.0));
+    let (dv, de) = (
+        gap(&traj, "V_102", &rows, 1, 1.0),
+        gap(&traj, "efd_102", &rows, 6, 1.0),
+    );
     eprintln!("SEXS: |ΔV| {dv:.2e} pu, |ΔEfd| {de:.2e} pu");
     assert!(dv < 2e-4 && de < 2e-4, "V gap {dv}, Efd gap {de}");
 }

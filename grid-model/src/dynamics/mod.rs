@@ -1,13 +1,13 @@
 //! Time-domain dynamics: device models and the grid DAE that dae-solver integrates.
 
-pub mod device;
 pub mod build;
+pub mod device;
 pub mod event;
 pub mod grid;
 pub mod measure;
+pub mod models;
 pub mod registry;
 pub mod sim;
-pub mod models;
 pub mod testbench;
 pub mod trajectory;
 
