@@ -84,6 +84,14 @@ impl MachineInput {
         })
     }
 
+    /// The Norton admittance `1/(r + jx)` (pu on MBASE) at the terminal bus, on the system base.
+    pub(crate) fn norton(&self, r: f64, x: f64) -> (usize, Complex64) {
+        (
+            self.bus,
+            Complex64::new(r, x).inv() * (self.mbase / self.sbase),
+        )
+    }
+
     /// Base speed ωb = 2π·f_nominal, rad/s.
     pub fn omega_b(&self) -> f64 {
         2.0 * PI * self.f_nominal
@@ -414,6 +422,19 @@ impl<const N: usize> Scalar for Dual<N> {
     }
 }
 
+/// Evaluates a local residual over fixed-size arrays from the slices the grid passes.
+pub(crate) fn eval_fixed<const N: usize>(
+    inputs: &[f64],
+    outputs: &mut [f64],
+    residual: impl Fn(&[f64; N], &mut [f64; N]),
+) {
+    let mut z = [0.0; N];
+    z.copy_from_slice(&inputs[..N]);
+    let mut out = [0.0; N];
+    residual(&z, &mut out);
+    outputs[..N].copy_from_slice(&out);
+}
+
 /// Exact local Jacobian of a residual written over [`Scalar`]: seeds `N` duals, evaluates
 /// once, writes row-major `N × N`.
 pub(crate) fn dual_jacobian<const N: usize>(
@@ -726,18 +747,13 @@ impl Device for Genrou {
         &self.ports
     }
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
-        let mut z = [0.0; N_LOCAL];
-        z.copy_from_slice(&inputs[..N_LOCAL]);
-        let mut out = [0.0; N_LOCAL];
-        self.residual(&z, &mut out);
-        outputs[..N_LOCAL].copy_from_slice(&out);
+        eval_fixed::<N_LOCAL>(inputs, outputs, |z, out| self.residual(z, out));
     }
     fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
         dual_jacobian::<N_LOCAL>(inputs, jac, |z, out| self.residual(z, out));
     }
     fn norton_admittance(&self) -> Option<(usize, Complex64)> {
-        let y = Complex64::new(self.ra, self.x_pp).inv() * (self.m.mbase / self.m.sbase);
-        Some((self.m.bus, y))
+        Some(self.m.norton(self.ra, self.x_pp))
     }
     fn machine_links(&self) -> Option<MachineLinks> {
         Some(self.m.links(self.place))

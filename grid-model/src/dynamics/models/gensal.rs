@@ -7,7 +7,8 @@
 use num_complex::Complex64;
 
 use super::genrou::{
-    dual_jacobian, expect_len, perr, positive, stator, swing, to_dq, MachineInput, QuadSat, Scalar,
+    dual_jacobian, eval_fixed, expect_len, perr, positive, stator, swing, to_dq, MachineInput,
+    QuadSat, Scalar,
 };
 use crate::dynamics::device::{
     bus_vi, bus_vr, Device, InitError, InitVars, MachineLinks, ParamError, Placement, Ports, Var,
@@ -210,18 +211,13 @@ impl Device for Gensal {
         &self.ports
     }
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
-        let mut z = [0.0; N_LOCAL];
-        z.copy_from_slice(&inputs[..N_LOCAL]);
-        let mut out = [0.0; N_LOCAL];
-        self.residual(&z, &mut out);
-        outputs[..N_LOCAL].copy_from_slice(&out);
+        eval_fixed::<N_LOCAL>(inputs, outputs, |z, out| self.residual(z, out));
     }
     fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
         dual_jacobian::<N_LOCAL>(inputs, jac, |z, out| self.residual(z, out));
     }
     fn norton_admittance(&self) -> Option<(usize, Complex64)> {
-        let y = Complex64::new(self.ra, self.x_pp).inv() * (self.m.mbase / self.m.sbase);
-        Some((self.m.bus, y))
+        Some(self.m.norton(self.ra, self.x_pp))
     }
     fn machine_links(&self) -> Option<MachineLinks> {
         Some(self.m.links(self.place))
