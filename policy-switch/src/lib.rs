@@ -33,5 +33,5 @@ pub use sweep::{
     trip_events, Contingency, ContingencySet, ExperimentRecord, JsonlWriter, MergeCheck,
     OutcomeType, Shard, SweepBase, SweepConfig, SweepError, SweepRecord,
 };
-pub use switching::{argmax, switch, DecisionRecord, SwitchConfig, SwitchRun};
+pub use switching::{argmax, switch, switch_from, DecisionRecord, SwitchConfig, SwitchRun};
 pub use timeline::{replay, TimelinePoint};

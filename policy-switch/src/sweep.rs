@@ -31,8 +31,8 @@ use relays::{LineLimits, Outcome, Settings};
 use crate::error::SwitchError;
 use crate::mdp::{MdpConfig, MdpState, StageRecord, StreamKey, World, WorldSpec};
 use crate::reward::value;
-use crate::rollout::rollout;
-use crate::switching::{switch, SwitchConfig};
+use crate::rollout::{rollout, Estimate};
+use crate::switching::{switch_from, SwitchConfig};
 
 /// Errors of a sweep, its output files and the merge.
 #[derive(Debug, thiserror::Error)]
@@ -475,9 +475,17 @@ fn evaluate(
         rollout: u64::MAX,
     };
     let mut best_single = f64::NEG_INFINITY;
+    let mut known = Vec::with_capacity(names.len());
     for (p, name) in names.iter().enumerate() {
         let r = rollout(&world, &mut w, &s0, p, Some(real))?;
         best_single = best_single.max(r.value);
+        known.push(Estimate {
+            policy: name.clone(),
+            mean: if r.admissible { r.value } else { f64::NAN },
+            std: 0.0,
+            rollouts: 1,
+            admissible: r.admissible,
+        });
         experiments.insert(
             name.clone(),
             ExperimentRecord::of_stages(&world, &s0, &r.stages, 0),
@@ -485,7 +493,9 @@ fn evaluate(
     }
     let mut theorem1_gap = None;
     if names.len() > 1 {
-        let run = switch(&world, &mut w, &s0, &all, &cfg.switch)?;
+        // Deterministic: the single-policy rollouts are the first decision's exact estimates.
+        let first = (!world.config().exogenous.is_on()).then_some(known);
+        let run = switch_from(&world, &mut w, &s0, &all, &cfg.switch, first)?;
         let used = run
             .decisions
             .iter()

@@ -65,6 +65,25 @@ pub fn switch<M: Mdp>(
     set: &[usize],
     cfg: &SwitchConfig,
 ) -> Result<SwitchRun<M::Record>, SwitchError> {
+    switch_from(mdp, w, s0, set, cfg, None)
+}
+
+/// [`switch`] with the estimates of the first decision already known (one per policy of
+/// `set`, in order) — in a deterministic process they are the base policies' own rollouts
+/// from `s0`, which a caller that ran them need not pay for twice.
+pub fn switch_from<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s0: &M::State,
+    set: &[usize],
+    cfg: &SwitchConfig,
+    mut first: Option<Vec<Estimate>>,
+) -> Result<SwitchRun<M::Record>, SwitchError> {
+    if first.as_ref().is_some_and(|f| f.len() != set.len()) {
+        return Err(SwitchError::Config(
+            "first-decision estimates do not match the policy set".into(),
+        ));
+    }
     let real = StreamKey {
         seed: cfg.seed,
         rollout: u64::MAX,
@@ -78,7 +97,10 @@ pub fn switch<M: Mdp>(
     };
     while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
         let stage = mdp.stage(&s);
-        let estimates = estimate(mdp, &s, set, cfg.rollouts, decision_seed(cfg.seed, stage))?;
+        let estimates = match first.take() {
+            Some(known) => known,
+            None => estimate(mdp, &s, set, cfg.rollouts, decision_seed(cfg.seed, stage))?,
+        };
         let best = argmax(&estimates);
         run.decisions.push(DecisionRecord {
             t: mdp.time(&s),

@@ -121,3 +121,26 @@ fn stochastic_estimates_are_identical_at_any_thread_count() {
     // The noise (< 0.5 per stage) is too small to change the optimal path.
     assert_eq!(a.path, ["add", "double", "double"]);
 }
+
+#[test]
+fn known_first_estimates_give_the_same_run() {
+    use policy_switch::{switch_from, Estimate};
+    let m = AddOrDouble { noise: 0.0 };
+    let cfg = SwitchConfig::default();
+    let known: Vec<Estimate> = (0..2)
+        .map(|p| {
+            let r = rollout(&m, &mut (), &S0, p, None).unwrap();
+            Estimate {
+                policy: m.policy_name(p),
+                mean: r.value,
+                std: 0.0,
+                rollouts: 1,
+                admissible: r.admissible,
+            }
+        })
+        .collect();
+    let a = switch(&m, &mut (), &S0, &[0, 1], &cfg).unwrap();
+    let b = switch_from(&m, &mut (), &S0, &[0, 1], &cfg, Some(known.clone())).unwrap();
+    assert_eq!(a, b);
+    assert!(switch_from(&m, &mut (), &S0, &[0], &cfg, Some(known)).is_err());
+}
