@@ -139,7 +139,7 @@ fn ieee39_paper_raw() {
 /// NPCC 140-bus v32 RAW from ANDES (see tests/data/README.md).
 #[test]
 fn npcc_v32_raw() {
-    let c = read_raw(&data("npcc.raw")).unwrap();
+    let c = read_raw(&root().join("cases/npcc/npcc.raw")).unwrap();
     assert_eq!(c.buses.len(), 140);
     assert_eq!(c.generators.len(), 48);
     assert_eq!(c.areas.len(), 6);
@@ -324,8 +324,8 @@ fn dyr_activsg2000_unsupported_summary() {
 
 #[test]
 fn dyr_npcc_multiline() {
-    let c = read_raw(&data("npcc.raw")).unwrap();
-    let d = read_dyr(&data("npcc_full.dyr"), &c).unwrap();
+    let c = read_raw(&root().join("cases/npcc/npcc.raw")).unwrap();
+    let d = read_dyr(&root().join("cases/npcc/npcc_full.dyr"), &c).unwrap();
     let genrou: Vec<_> = d.of_model("GENROU").collect();
     assert!(genrou.len() > 20);
     let g23 = genrou.iter().find(|r| r.bus == 23 && r.id == "2").unwrap();
