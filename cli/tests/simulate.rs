@@ -7,6 +7,12 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// The IEEE 39 RAW and DYR files the ANDES references were made from.
+fn ieee39() -> (PathBuf, PathBuf) {
+    let dir = repo().join("cases/ieee39");
+    (dir.join("ieee39.raw"), dir.join("ieee39_ref.dyr"))
+}
+
 fn gridswitch(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_gridswitch"))
         .args(args)
@@ -22,10 +28,7 @@ fn tmp(name: &str) -> PathBuf {
 
 #[test]
 fn writes_the_trajectory_columns_and_summary() {
-    let (raw, dyr) = (
-        repo().join("cases/ieee39/ieee39.raw"),
-        repo().join("cases/ieee39/ieee39_ref.dyr"),
-    );
+    let (raw, dyr) = ieee39();
     let (csv, json) = (tmp("n2.csv"), tmp("n2.json"));
     let out = gridswitch(&[
         "simulate",
@@ -65,10 +68,7 @@ fn writes_the_trajectory_columns_and_summary() {
 
 #[test]
 fn a_collapse_is_a_typed_outcome_with_the_last_state_written() {
-    let (raw, dyr) = (
-        repo().join("cases/ieee39/ieee39.raw"),
-        repo().join("cases/ieee39/ieee39_ref.dyr"),
-    );
+    let (raw, dyr) = ieee39();
     let (csv, json) = (tmp("collapse.csv"), tmp("collapse.json"));
     // All loads constant power, then tripled at three buses: a voltage collapse.
     let out = gridswitch(&[
@@ -110,8 +110,7 @@ fn a_collapse_is_a_typed_outcome_with_the_last_state_written() {
 
 #[test]
 fn bad_events_and_files_are_clear_errors() {
-    let raw = repo().join("cases/ieee39/ieee39.raw");
-    let dyr = repo().join("cases/ieee39/ieee39_ref.dyr");
+    let (raw, dyr) = ieee39();
     let out = gridswitch(&[
         "simulate",
         raw.to_str().unwrap(),

@@ -4,8 +4,8 @@
 
 use crate::enumerate::{enumerate, Cell, Sequence};
 use crate::error::SwitchError;
-use crate::mdp::{MdpState, StageRecord, World};
-use crate::reward::ValueKind;
+use crate::mdp::{MdpState, World};
+use crate::reward::{counted_load_mva, ValueKind};
 use crate::switching::{switch, SwitchConfig, SwitchRun};
 
 /// One experiment: switching over a subset Π of the policies.
@@ -100,7 +100,10 @@ pub fn run_experiments(
     let mut experiments = Vec::with_capacity(subsets.len());
     for set in subsets {
         let run = switch(world, &mut w, s0, set, cfg)?;
-        let end_load = run.stages.last().map_or(s0.served_mva(), |r| served(r));
+        let end_load = run
+            .stages
+            .last()
+            .map_or(s0.served_mva(), |r| counted_load_mva(&r.outcome));
         experiments.push(Experiment {
             policies: set.iter().map(|&p| world.policies()[p].name()).collect(),
             value: run.value,
@@ -150,14 +153,6 @@ pub fn run_experiments(
     })
 }
 
-fn served(r: &StageRecord) -> f64 {
-    if r.outcome.collapsed {
-        0.0
-    } else {
-        r.outcome.served_mva
-    }
-}
-
 fn table_row(kind: ValueKind, s: &Sequence) -> EnumeratedSequence {
     let stages = s
         .cells
@@ -166,7 +161,7 @@ fn table_row(kind: ValueKind, s: &Sequence) -> EnumeratedSequence {
             Cell::Ran(r) => StageRow {
                 policy: r.policy.clone(),
                 status: "ran",
-                operational_load_mva: Some(served(r)),
+                operational_load_mva: Some(counted_load_mva(&r.outcome)),
                 saved: Some(r.outcome.band_ok),
                 reward: Some(match kind {
                     ValueKind::Terminal => r.terminal_reward,

@@ -26,7 +26,7 @@ pub use mdp::{
     Exogenous, MdpConfig, MdpState, StageRecord, Step, StreamKey, Worker, World, WorldSpec,
 };
 pub use process::Mdp;
-pub use reward::{stage_reward, terminal_reward, value, ValueKind};
+pub use reward::{counted_load_mva, stage_reward, terminal_reward, value, ValueKind};
 pub use rollout::{estimate, rollout, Estimate, Rollout};
 pub use sweep::{
     branch_id, contingency_list, merge_records, pending, read_records, run_contingency, run_sweep,

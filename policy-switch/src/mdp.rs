@@ -15,7 +15,7 @@ use ras_policies::{Decision, Policy, PolicyInput, PolicyMemory};
 use relays::{LineLimits, Outcome, Protection, ProtectionState, Settings};
 
 use crate::error::SwitchError;
-use crate::reward::{stage_reward, terminal_reward, ValueKind};
+use crate::reward::{counted_load_mva, stage_reward, terminal_reward, ValueKind};
 
 /// Settings of the decision process.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -103,11 +103,7 @@ pub struct MdpState {
 impl MdpState {
     /// Served load counted by the reward: zero after a numerical collapse (blackout).
     pub fn served_mva(&self) -> f64 {
-        if self.outcome.collapsed {
-            0.0
-        } else {
-            self.outcome.served_mva
-        }
+        counted_load_mva(&self.outcome)
     }
 }
 
@@ -420,14 +416,7 @@ impl World {
     pub fn value_of(&self, s0: &MdpState, stages: &[StageRecord]) -> f64 {
         let ends: Vec<(f64, bool)> = stages
             .iter()
-            .map(|r| {
-                let l = if r.outcome.collapsed {
-                    0.0
-                } else {
-                    r.outcome.served_mva
-                };
-                (l, r.outcome.band_ok)
-            })
+            .map(|r| (counted_load_mva(&r.outcome), r.outcome.band_ok))
             .collect();
         crate::reward::value(
             self.config.value,

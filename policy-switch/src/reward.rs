@@ -8,6 +8,16 @@
 //! stage, and Table 1's V is that value at the final stage. [`ValueKind::Terminal`] is that
 //! table-consistent value; [`ValueKind::Sum`] is the literal Eq. 4–5 sum.
 
+/// Served load the reward counts, MVA: the relays' operational load, or zero once the
+/// simulation has collapsed numerically (a collapse is a blackout).
+pub fn counted_load_mva(o: &relays::Outcome) -> f64 {
+    if o.collapsed {
+        0.0
+    } else {
+        o.served_mva
+    }
+}
+
 /// How a trajectory of stages is valued.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]

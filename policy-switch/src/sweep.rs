@@ -30,7 +30,7 @@ use relays::{LineLimits, Outcome, Settings};
 
 use crate::error::SwitchError;
 use crate::mdp::{MdpConfig, MdpState, StageRecord, StreamKey, World, WorldSpec};
-use crate::reward::value;
+use crate::reward::{counted_load_mva, value};
 use crate::rollout::{rollout, Estimate};
 use crate::switching::{switch_from, SwitchConfig};
 
@@ -307,7 +307,7 @@ impl ExperimentRecord {
     fn at(end: &Outcome, value: f64, path: Vec<String>, rollouts: usize) -> Self {
         ExperimentRecord {
             value,
-            served_mva: if end.collapsed { 0.0 } else { end.served_mva },
+            served_mva: counted_load_mva(end),
             band_ok: end.band_ok,
             collapsed: end.collapsed,
             buses_lost: end.buses_lost,

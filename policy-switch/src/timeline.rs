@@ -52,7 +52,7 @@ fn point(o: &relays::Outcome, stage: usize) -> TimelinePoint {
         t: o.t,
         v_min: if o.v_min.is_finite() { o.v_min } else { 0.0 },
         v_max: if o.v_max.is_finite() { o.v_max } else { 0.0 },
-        served_mva: if o.collapsed { 0.0 } else { o.served_mva },
+        served_mva: crate::reward::counted_load_mva(o),
         stage,
     }
 }

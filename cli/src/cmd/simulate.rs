@@ -227,11 +227,7 @@ fn run_protected(
         None => None,
     };
     let mut prot = relays::Protection::new(case, sim, Some(dyn_data), &settings, limits.as_ref())?;
-    let cols = sim.trajectory_columns();
-    traj.names = cols.iter().map(|(n, _)| n.clone()).collect();
-    let mut row = vec![0.0; cols.len()];
-    sim.sample(&cols, &mut row);
-    traj.push(sim.t(), &row);
+    let mut rec = sim.start_recording(traj);
     let mut events = Vec::new();
     let end = prot.run_until_observed(
         sim,
@@ -246,10 +242,7 @@ fn run_protected(
             );
             events.push(e.clone());
         },
-        |s| {
-            s.sample(&cols, &mut row);
-            traj.push(s.t(), &row);
-        },
+        |s| rec.record(s, traj),
     )?;
     if let Some(p) = &args.events_log {
         let f =

@@ -115,7 +115,7 @@ pub fn build(
     for (rec, ctor) in records {
         b.add(rec, ctor, pf, opts)?;
     }
-    b.check_machines(pf)?;
+    b.check_machines()?;
     let (load_y, zip_of_load) = b.add_loads(pf, &opts.loads)?;
     let Builder {
         devices,
@@ -289,7 +289,7 @@ impl Builder<'_> {
         Ok(Some(self.links(d)?))
     }
 
-    fn check_machines(&self, _pf: &PowerFlowSolution) -> Result<(), BuildError> {
+    fn check_machines(&self) -> Result<(), BuildError> {
         for (g, gen) in self.case.generators.iter().enumerate() {
             if gen.in_service && self.machine_of_gen[g].is_none() {
                 let bus = self.case.buses[gen.bus].number;

@@ -53,6 +53,21 @@ pub enum Column {
     BusVm(usize),
 }
 
+/// Appends rows of the standard columns to a trajectory without allocating per row.
+#[derive(Debug, Clone)]
+pub struct Recorder {
+    cols: Vec<(String, Column)>,
+    row: Vec<f64>,
+}
+
+impl Recorder {
+    /// Appends the state of `sim` as a row of `traj`.
+    pub fn record(&mut self, sim: &Simulation, traj: &mut Trajectory) {
+        sim.sample(&self.cols, &mut self.row);
+        traj.push(sim.t(), &self.row);
+    }
+}
+
 /// A snapshot from which a run can be resumed or branched: network status plus the
 /// integration state. Small and `Clone`.
 #[derive(Debug, Clone, PartialEq)]
@@ -227,22 +242,30 @@ impl Simulation {
         }
     }
 
-    /// Runs to `t_end` recording `columns` (see [`Simulation::trajectory_columns`]) at every
-    /// step and event instant.
+    /// Runs to `t_end` recording the standard columns (see
+    /// [`Simulation::trajectory_columns`]) at every step and event instant.
     pub fn run_recording(&mut self, t_end: f64, traj: &mut Trajectory) -> Result<(), SimError> {
+        let mut rec = self.start_recording(traj);
+        self.run_until(t_end, |sim| {
+            rec.record(sim, traj);
+            true
+        })
+        .map(|_| ())
+    }
+
+    /// Names `traj`'s columns if it has none, records the current instant, and returns the
+    /// recorder that appends later instants (for callers that drive the run themselves).
+    pub fn start_recording(&self, traj: &mut Trajectory) -> Recorder {
         let cols = self.trajectory_columns();
         if traj.names.is_empty() {
             traj.names = cols.iter().map(|(n, _)| n.clone()).collect();
         }
-        let mut row = vec![0.0; cols.len()];
-        self.sample(&cols, &mut row);
-        traj.push(self.t(), &row);
-        self.run_until(t_end, |sim| {
-            sim.sample(&cols, &mut row);
-            traj.push(sim.t(), &row);
-            true
-        })
-        .map(|_| ())
+        let mut rec = Recorder {
+            row: vec![0.0; cols.len()],
+            cols,
+        };
+        rec.record(self, traj);
+        rec
     }
 
     /// Takes a snapshot.
