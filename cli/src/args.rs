@@ -25,17 +25,17 @@ pub enum Command {
     /// Run policy switching on any case and contingency.
     Switch(SwitchArgs),
     /// Compute (or validate) the islanding levels of a case and write the cut sets.
-    Islands(crate::cmd::islands::IslandsArgs),
+    Islands(IslandsArgs),
     /// Compute N-1-secure branch limits (worst flow over all N-1 outages plus a margin).
-    N1Limits(crate::cmd::n1_limits::N1LimitsArgs),
+    N1Limits(N1LimitsArgs),
     /// Run policy switching over a contingency list (all N-1, all N-2, random N-2) to JSON Lines.
-    Sweep(crate::cmd::sweep::SweepArgs),
+    Sweep(SweepArgs),
     /// Merge the results files of a sweep's shards, checking duplicates and gaps.
-    Merge(crate::cmd::merge::MergeArgs),
+    Merge(MergeArgs),
     /// Summary tables and plots of a sweep's results.
-    Report(crate::cmd::report::ReportArgs),
+    Report(ReportArgs),
     /// Write plausible GENROU + exciter + governor DYR data for a static case.
-    SynthDyr(crate::cmd::synth_dyr::SynthDyrArgs),
+    SynthDyr(SynthDyrArgs),
 }
 
 /// Arguments of `gridswitch simulate`.
@@ -92,6 +92,10 @@ pub struct SimulateArgs {
     /// CSV log of every relay operation and consequence.
     #[arg(long, requires = "relays")]
     pub events_log: Option<PathBuf>,
+    /// Load level λ: every load's P and Q times λ, generation re-dispatched in proportion
+    /// to each unit's headroom to PMAX, the power flow re-solved before initialising.
+    #[arg(long, default_value_t = 1.0)]
+    pub load_scale: f64,
 }
 
 /// Swing-equation form.
@@ -208,6 +212,15 @@ pub struct EngineArgs {
     /// Relay settings TOML (default: the documented defaults, docs/relays.md).
     #[arg(long)]
     pub relays: Option<PathBuf>,
+    /// Load level λ: every load's P and Q times λ, the change re-dispatched over the
+    /// in-service units in proportion to their headroom to PMAX, then the power flow
+    /// re-solved (with Q limits where the case needs them). `sweep` takes a comma list.
+    #[arg(long, default_value = "1.0")]
+    pub load_scale: String,
+    /// Line limits for the overcurrent relays (from `gridswitch n1-limits`) in place of
+    /// the N-1 limits computed on the case as given.
+    #[arg(long)]
+    pub limits: Option<PathBuf>,
 }
 
 /// Value definitions.
@@ -247,6 +260,128 @@ pub struct SwitchArgs {
     /// Report directory (default `gridswitch-switch/`).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also enumerate every policy sequence to the horizon (|Π|^stages; the check that
+    /// every constant sequence ≤ V_switch ≤ the best sequence) into `enumeration.json`.
+    #[arg(long)]
+    pub enumerate: bool,
+    /// Engine settings.
+    #[command(flatten)]
+    pub engine: EngineArgs,
+}
+
+/// Arguments of `gridswitch islands`.
+#[derive(Debug, clap::Args)]
+pub struct IslandsArgs {
+    /// Case file (MATPOWER `.m` or PSS/E `.raw`).
+    pub case: PathBuf,
+    /// Levels to compute at most (level 1: 2 islands, level 2: 4, …).
+    #[arg(long, default_value_t = 2)]
+    pub levels: usize,
+    /// Imbalance bound of a new island as a fraction of its parent's load.
+    #[arg(long, default_value_t = ras_policies::IslandingOptions::default().max_imbalance_fraction)]
+    pub max_imbalance: f64,
+    /// Least share of its parent's buses each new island must hold.
+    #[arg(long, default_value_t = ras_policies::IslandingOptions::default().min_share)]
+    pub min_share: f64,
+    /// Validate this cut-set JSON against the case instead of computing levels.
+    #[arg(long)]
+    pub cuts: Option<PathBuf>,
+    /// Write the cut sets as JSON here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// Arguments of `gridswitch n1-limits`.
+#[derive(Debug, clap::Args)]
+pub struct N1LimitsArgs {
+    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
+    pub case: PathBuf,
+    /// Margin added to each branch's worst N-1 flow (0.10 = 10 %, as in the paper).
+    #[arg(long, default_value_t = 0.10)]
+    pub margin: f64,
+    /// Output JSON file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `gridswitch merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// Results files (JSON Lines) of the shards.
+    #[arg(required = true)]
+    pub inputs: Vec<PathBuf>,
+    /// Merged results file.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Write the merged file even when contingencies are missing.
+    #[arg(long)]
+    pub allow_gaps: bool,
+}
+
+/// Arguments of `gridswitch report`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Results file (JSON Lines) of a sweep or a merge.
+    pub results: PathBuf,
+    /// Report directory (report.md and PNG plots).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Results of the same contingency list with another rollout budget (normally
+    /// `--budget uniform`): adds the rollouts saved and the agreement of the decisions.
+    #[arg(long)]
+    pub baseline: Option<PathBuf>,
+}
+
+/// Arguments of `gridswitch synth-dyr`.
+#[derive(Debug, clap::Args)]
+pub struct SynthDyrArgs {
+    /// Case file (MATPOWER `.m`, whose `mpc.genfuel` is used when present, or PSS/E `.raw`).
+    pub case: PathBuf,
+    /// Output DYR file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `gridswitch sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
+    pub case: PathBuf,
+    /// Dynamic data (PSS/E `.dyr`).
+    #[arg(long)]
+    pub dyr: PathBuf,
+    /// Contingency list: `all-n2`, `all-n1` or `random:N` (N-2 pairs drawn from --seed).
+    #[arg(long, default_value = "all-n2")]
+    pub contingencies: String,
+    /// Policy set, e.g. `I,LS`.
+    #[arg(long, default_value = "I,LS")]
+    pub policies: String,
+    /// Decision horizon after the first dispatch, s: ⌈T / dispatch⌉ stages (overrides
+    /// --stages).
+    #[arg(long)]
+    pub horizon: Option<f64>,
+    /// Threads across contingencies (default: every core).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Run only shard `i/k` (0 ≤ i < k): the contingencies at positions ≡ i mod k.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Time of the branch trips, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub t_trip: f64,
+    /// Results file (JSON Lines, one contingency a line).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue the results file: skip the contingencies it already holds.
+    #[arg(long)]
+    pub resume: bool,
+    /// Operating-point noise: log-standard deviation σ of per-load lognormal factors
+    /// (mean 1) drawn from streams keyed by (--seed, sample). Needs --op-samples.
+    #[arg(long, default_value_t = 0.0)]
+    pub op_noise: f64,
+    /// Monte-Carlo operating points per load scale (with --op-noise).
+    #[arg(long, default_value_t = 0)]
+    pub op_samples: usize,
     /// Engine settings.
     #[command(flatten)]
     pub engine: EngineArgs,

@@ -2,6 +2,7 @@
 
 mod args;
 mod cmd;
+mod engine;
 mod plot;
 
 use std::process::ExitCode;

@@ -1,29 +1,36 @@
 //! Full enumeration of policy sequences (the paper's Table 2): every sequence of the policy
-//! set to the horizon depth, simulated stage by stage from one state.
+//! set to the horizon depth, simulated stage by stage from one state. Every sequence runs
+//! to the horizon: a position where the band holds, or where its policy has no action left,
+//! runs under protection alone, and the band may break again later.
 
 use rayon::prelude::*;
 
 use crate::error::SwitchError;
-use crate::mdp::{MdpState, StageRecord, Step, World};
+use crate::mdp::{MdpState, StageRecord, Step, Worker, World, NONE};
 
 /// One stage of an enumerated sequence.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 #[serde(tag = "status", rename_all = "snake_case")]
 pub enum Cell {
-    /// The stage ran.
+    /// The position's policy acted.
     Ran(StageRecord),
-    /// The band held at the dispatch time: no action needed (the paper's `**`).
+    /// The band held at the dispatch time: no RAS acted (the paper's `**`); the stage ran
+    /// under protection alone.
     NotNeeded {
         /// Policy of this position.
         policy: String,
+        /// The stage as it ran.
+        stage: StageRecord,
     },
-    /// The policy had no action left (the paper's `I*`), or an earlier stage ended the
-    /// sequence that way.
+    /// The policy had no action left (the paper's `I*`); the stage ran under protection
+    /// alone.
     Unavailable {
         /// Policy of this position.
         policy: String,
+        /// The stage as it ran.
+        stage: StageRecord,
     },
-    /// The system had already collapsed or blacked out: nothing left to act on.
+    /// The system had already collapsed or blacked out: nothing left to simulate.
     Ended {
         /// Policy of this position.
         policy: String,
@@ -31,13 +38,31 @@ pub enum Cell {
 }
 
 impl Cell {
-    /// The policy at this position.
+    /// The policy of this position.
     pub fn policy(&self) -> &str {
         match self {
             Cell::Ran(r) => &r.policy,
-            Cell::NotNeeded { policy } | Cell::Unavailable { policy } | Cell::Ended { policy } => {
-                policy
-            }
+            Cell::NotNeeded { policy, .. }
+            | Cell::Unavailable { policy, .. }
+            | Cell::Ended { policy } => policy,
+        }
+    }
+
+    /// The stage that ran at this position (none after a collapse).
+    pub fn stage(&self) -> Option<&StageRecord> {
+        match self {
+            Cell::Ran(r)
+            | Cell::NotNeeded { stage: r, .. }
+            | Cell::Unavailable { stage: r, .. } => Some(r),
+            Cell::Ended { .. } => None,
+        }
+    }
+
+    /// What acted: the policy name for [`Cell::Ran`], `"none"` otherwise.
+    pub fn acted(&self) -> &str {
+        match self {
+            Cell::Ran(r) => &r.policy,
+            _ => NONE,
         }
     }
 }
@@ -57,14 +82,21 @@ impl Sequence {
         self.cells.iter().map(|c| c.policy().to_string()).collect()
     }
 
+    /// What acted at each stage (`"none"` where nothing did, and after a collapse): the
+    /// path a switching run of the same actions records.
+    pub fn acted(&self) -> Vec<String> {
+        self.cells
+            .iter()
+            .filter(|c| c.stage().is_some())
+            .map(|c| c.acted().to_string())
+            .collect()
+    }
+
     /// The stages that ran.
     pub fn ran(&self) -> Vec<StageRecord> {
         self.cells
             .iter()
-            .filter_map(|c| match c {
-                Cell::Ran(r) => Some(r.clone()),
-                _ => None,
-            })
+            .filter_map(|c| c.stage().cloned())
             .collect()
     }
 }
@@ -77,37 +109,30 @@ pub fn enumerate(
     set: &[usize],
 ) -> Result<Vec<Sequence>, SwitchError> {
     let depth = world.config().stages.saturating_sub(s0.stage);
-    let prefixes: Vec<Vec<Cell>> = set
+    if depth == 0 {
+        return Ok(vec![Sequence {
+            cells: Vec::new(),
+            value: world.value_of(s0, &[]),
+        }]);
+    }
+    let heads: Vec<Vec<Vec<Cell>>> = set
         .par_iter()
         .map(|&p| -> Result<Vec<Vec<Cell>>, SwitchError> {
             let mut w = world.worker()?;
-            let mut out = Vec::new();
-            expand(
-                world,
-                &mut w,
-                s0,
-                set,
-                Some(p),
-                depth,
-                &mut Vec::new(),
-                &mut out,
-            )?;
-            Ok(out)
+            let mut idle = None;
+            let (head, next) = first_cell(world, &mut w, s0, p, &mut idle)?;
+            let tails = match next {
+                Some(next) => expand(world, &mut w, &next, set, depth - 1)?,
+                None => ended(world, set, depth - 1),
+            };
+            Ok(prepend(&head, tails))
         })
-        .collect::<Result<Vec<_>, _>>()?
+        .collect::<Result<_, _>>()?;
+    Ok(heads
         .into_iter()
         .flatten()
-        .collect();
-    Ok(prefixes
-        .into_iter()
         .map(|cells| {
-            let ran: Vec<StageRecord> = cells
-                .iter()
-                .filter_map(|c| match c {
-                    Cell::Ran(r) => Some(r.clone()),
-                    _ => None,
-                })
-                .collect();
+            let ran: Vec<StageRecord> = cells.iter().filter_map(|c| c.stage().cloned()).collect();
             Sequence {
                 value: world.value_of(s0, &ran),
                 cells,
@@ -116,84 +141,102 @@ pub fn enumerate(
         .collect())
 }
 
-/// Depth-first expansion. `only` restricts the first choice (for the parallel split).
-#[allow(clippy::too_many_arguments)]
-fn expand(
+/// The idle stage from a state, computed once and shared by every policy that needs it.
+type Idle = Option<(StageRecord, Option<MdpState>)>;
+
+/// The cell of policy `p` at `s` and the state after it (`None` after a collapse).
+fn first_cell(
     world: &World,
-    w: &mut crate::mdp::Worker,
+    w: &mut Worker,
     s: &MdpState,
-    set: &[usize],
-    only: Option<usize>,
-    depth: usize,
-    prefix: &mut Vec<Cell>,
-    out: &mut Vec<Vec<Cell>>,
-) -> Result<(), SwitchError> {
-    if depth == 0 {
-        out.push(prefix.clone());
-        return Ok(());
+    p: usize,
+    idle: &mut Idle,
+) -> Result<(Cell, Option<MdpState>), SwitchError> {
+    let policy = world.policies()[p].name();
+    if s.outcome.collapsed || s.served_mva() <= 0.0 {
+        return Ok((Cell::Ended { policy }, None));
     }
-    for &p in set.iter().filter(|&&p| only.is_none_or(|o| o == p)) {
-        let name = world.policies()[p].name();
+    if !s.outcome.band_ok {
         match world.step(w, s, p, None)? {
-            Step::Advanced(next, record) => {
-                prefix.push(Cell::Ran(record));
-                expand(world, w, &next, set, None, depth - 1, prefix, out)?;
-            }
-            Step::NotNeeded => {
-                prefix.push(Cell::NotNeeded { policy: name });
-                fill(
-                    world,
-                    set,
-                    depth - 1,
-                    |policy| Cell::NotNeeded { policy },
-                    prefix,
-                    out,
-                );
-            }
-            Step::Unavailable => {
-                prefix.push(Cell::Unavailable { policy: name });
-                fill(
-                    world,
-                    set,
-                    depth - 1,
-                    |policy| Cell::Unavailable { policy },
-                    prefix,
-                    out,
-                );
-            }
-            Step::Collapsed => {
-                prefix.push(Cell::Ended { policy: name });
-                fill(
-                    world,
-                    set,
-                    depth - 1,
-                    |policy| Cell::Ended { policy },
-                    prefix,
-                    out,
-                );
-            }
+            Step::Advanced(next, record) => return Ok((Cell::Ran(record), Some(*next))),
+            Step::Unavailable => {}
+            Step::NotNeeded | Step::Collapsed => return Ok((Cell::Ended { policy }, None)),
         }
-        prefix.pop();
     }
-    Ok(())
+    if idle.is_none() {
+        *idle = match world.idle(w, s, None)? {
+            Step::Advanced(next, record) => Some((record, Some(*next))),
+            _ => return Ok((Cell::Ended { policy }, None)),
+        };
+    }
+    let Some((stage, next)) = idle.clone() else {
+        return Ok((Cell::Ended { policy }, None));
+    };
+    let cell = if s.outcome.band_ok {
+        Cell::NotNeeded { policy, stage }
+    } else {
+        Cell::Unavailable { policy, stage }
+    };
+    Ok((cell, next))
 }
 
-/// Completes every continuation of a sequence that stopped simulating.
-fn fill(
+/// Every continuation of length `depth` from `s`. Positions that share a state after an
+/// idle stage are expanded once.
+fn expand(
     world: &World,
+    w: &mut Worker,
+    s: &MdpState,
     set: &[usize],
     depth: usize,
-    cell: fn(String) -> Cell,
-    prefix: &mut Vec<Cell>,
-    out: &mut Vec<Vec<Cell>>,
-) {
+) -> Result<Vec<Vec<Cell>>, SwitchError> {
     if depth == 0 {
-        out.push(prefix.clone());
-        return;
+        return Ok(vec![Vec::new()]);
     }
+    let mut idle: Idle = None;
+    let mut idle_tails: Option<Vec<Vec<Cell>>> = None;
+    let mut out = Vec::new();
     for &p in set {
-        prefix.push(cell(world.policies()[p].name()));
-        fill(world, set, depth - 1, cell, prefix, out);
-        prefix.pop();
+        let (head, next) = first_cell(world, w, s, p, &mut idle)?;
+        let tails = match (&head, next) {
+            (_, None) => ended(world, set, depth - 1),
+            (Cell::Ran(_), Some(next)) => expand(world, w, &next, set, depth - 1)?,
+            (_, Some(next)) => match &idle_tails {
+                Some(t) => t.clone(),
+                None => {
+                    let t = expand(world, w, &next, set, depth - 1)?;
+                    idle_tails = Some(t.clone());
+                    t
+                }
+            },
+        };
+        out.extend(prepend(&head, tails));
     }
+    Ok(out)
+}
+
+fn prepend(head: &Cell, tails: Vec<Vec<Cell>>) -> Vec<Vec<Cell>> {
+    tails
+        .into_iter()
+        .map(|t| std::iter::once(head.clone()).chain(t).collect())
+        .collect()
+}
+
+/// Every continuation after a collapse: nothing runs.
+fn ended(world: &World, set: &[usize], depth: usize) -> Vec<Vec<Cell>> {
+    let mut out = vec![Vec::new()];
+    for _ in 0..depth {
+        out = out
+            .into_iter()
+            .flat_map(|prefix: Vec<Cell>| {
+                set.iter().map(move |&p| {
+                    let mut v = prefix.clone();
+                    v.push(Cell::Ended {
+                        policy: world.policies()[p].name(),
+                    });
+                    v
+                })
+            })
+            .collect();
+    }
+    out
 }

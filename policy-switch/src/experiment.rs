@@ -29,7 +29,8 @@ pub struct Experiment {
 pub struct StageRow {
     /// Policy of this stage.
     pub policy: String,
-    /// `ran`, `not_needed`, `unavailable` or `ended` (after a blackout or collapse).
+    /// `ran`, `not_needed` (band held, protection only), `unavailable` (no action left,
+    /// protection only) or `ended` (after a blackout or collapse: nothing ran).
     pub status: &'static str,
     /// Operational load at the end of the stage, MVA.
     pub operational_load_mva: Option<f64>,
@@ -51,8 +52,11 @@ pub struct StageRow {
 /// One enumerated sequence.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct EnumeratedSequence {
-    /// Policy names.
+    /// Policy names, one per position.
     pub sequence: Vec<String>,
+    /// What acted at each stage that ran (`"none"` where the band held or the policy had
+    /// no action left): comparable with a switching path.
+    pub acted: Vec<String>,
     /// One row per stage.
     pub stages: Vec<StageRow>,
     /// Value of the sequence.
@@ -79,22 +83,42 @@ pub struct Report {
     /// Whether the whole-set experiment is at least as good as every single-policy one
     /// (Theorem 1).
     pub theorem1_holds: bool,
-    /// Best value in the enumeration and the sequences that reach it.
-    pub best_enumerated_value: f64,
+    /// Best value in the enumeration (`None` without one).
+    pub best_enumerated_value: Option<f64>,
     /// Sequences with the best value.
     pub best_sequences: Vec<Vec<String>>,
-    /// Whether the switching path is one of the best sequences (ignoring positions after the
-    /// run stopped because no action was needed).
+    /// Whether the switching path acts as one of the best sequences does (stage by stage,
+    /// `"none"` where nothing acted).
     pub chosen_is_best: bool,
+    /// The brute-force check of the switching experiment (with an enumeration).
+    pub enumeration_check: Option<EnumerationCheck>,
 }
 
-/// Runs the experiments `subsets` (each a list of indices into the world's policies), then
-/// the enumeration over every policy, from `s0`.
+/// What the full enumeration says of the switching experiment: in a deterministic process
+/// V_switch is at least every constant sequence's value (Theorem 1) and at most the best
+/// sequence's.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EnumerationCheck {
+    /// Value of the switching experiment over the whole set.
+    pub switching: f64,
+    /// Best value among the constant sequences (one policy at every stage).
+    pub best_constant: f64,
+    /// Best value among all sequences.
+    pub best: f64,
+    /// `switching ≥ best_constant` (to 1e-12).
+    pub at_least_every_constant: bool,
+    /// `switching ≤ best` (to 1e-12).
+    pub at_most_the_best: bool,
+}
+
+/// Runs the experiments `subsets` (each a list of indices into the world's policies) from
+/// `s0`, then, with `enumerate`, the enumeration over every policy.
 pub fn run_experiments(
     world: &World,
     s0: &MdpState,
     subsets: &[Vec<usize>],
     cfg: &SwitchConfig,
+    enumerate_all: bool,
 ) -> Result<Report, SwitchError> {
     let mut w = world.worker()?;
     let mut experiments = Vec::with_capacity(subsets.len());
@@ -113,20 +137,22 @@ pub fn run_experiments(
         });
     }
     let all: Vec<usize> = (0..world.policies().len()).collect();
-    let sequences = enumerate(world, s0, &all)?;
+    let sequences = if enumerate_all {
+        enumerate(world, s0, &all)?
+    } else {
+        Vec::new()
+    };
     let enumeration: Vec<EnumeratedSequence> = sequences
         .iter()
         .map(|s| table_row(world.config().value, s))
         .collect();
-    let best = enumeration
-        .iter()
-        .map(|e| e.value)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let best_sequences: Vec<Vec<String>> = enumeration
-        .iter()
-        .filter(|e| e.value >= best - 1e-12)
-        .map(|e| e.sequence.clone())
-        .collect();
+    let best = enumeration.iter().map(|e| e.value).reduce(f64::max);
+    let best_rows = || {
+        enumeration
+            .iter()
+            .filter(move |e| best.is_some_and(|b| e.value >= b - 1e-12))
+    };
+    let best_sequences: Vec<Vec<String>> = best_rows().map(|e| e.sequence.clone()).collect();
     let whole = experiments.iter().find(|e| e.policies.len() == all.len());
     let chosen_path = whole.map(|e| e.path.clone()).unwrap_or_default();
     let theorem1_holds = whole.is_some_and(|wh| {
@@ -135,9 +161,24 @@ pub fn run_experiments(
             .filter(|e| e.policies.len() == 1)
             .all(|e| wh.value >= e.value - 1e-12)
     });
-    let chosen_is_best = best_sequences
-        .iter()
-        .any(|s| s.len() >= chosen_path.len() && s[..chosen_path.len()] == chosen_path[..]);
+    let chosen_is_best = best_rows().any(|e| e.acted == chosen_path);
+    let check = match (whole, best) {
+        (Some(wh), Some(best)) => {
+            let best_constant = enumeration
+                .iter()
+                .filter(|e| e.sequence.iter().all(|p| *p == e.sequence[0]))
+                .map(|e| e.value)
+                .fold(f64::NEG_INFINITY, f64::max);
+            Some(EnumerationCheck {
+                switching: wh.value,
+                best_constant,
+                best,
+                at_least_every_constant: wh.value >= best_constant - 1e-12,
+                at_most_the_best: wh.value <= best + 1e-12,
+            })
+        }
+        _ => None,
+    };
     Ok(Report {
         t_first_dispatch: s0.outcome.t,
         initial: s0.outcome.clone(),
@@ -150,6 +191,7 @@ pub fn run_experiments(
         best_enumerated_value: best,
         best_sequences,
         chosen_is_best,
+        enumeration_check: check,
     })
 }
 
@@ -157,42 +199,33 @@ fn table_row(kind: ValueKind, s: &Sequence) -> EnumeratedSequence {
     let stages = s
         .cells
         .iter()
-        .map(|c| match c {
-            Cell::Ran(r) => StageRow {
-                policy: r.policy.clone(),
-                status: "ran",
-                operational_load_mva: Some(counted_load_mva(&r.outcome)),
-                saved: Some(r.outcome.band_ok),
-                reward: Some(match kind {
+        .map(|c| {
+            let status = match c {
+                Cell::Ran(_) => "ran",
+                Cell::NotNeeded { .. } => "not_needed",
+                Cell::Unavailable { .. } => "unavailable",
+                Cell::Ended { .. } => "ended",
+            };
+            let r = c.stage();
+            StageRow {
+                policy: c.policy().to_string(),
+                status,
+                operational_load_mva: r.map(|r| counted_load_mva(&r.outcome)),
+                saved: r.map(|r| r.outcome.band_ok),
+                reward: r.map(|r| match kind {
                     ValueKind::Terminal => r.terminal_reward,
                     ValueKind::Sum => r.reward,
                 }),
-                buses_lost: Some(r.outcome.buses_lost),
-                generators_lost: Some(r.outcome.generators_lost),
-                full_loads_lost: Some(r.outcome.full_loads_lost),
-                lines_lost: Some(r.outcome.lines_lost + r.outcome.transformers_lost),
-            },
-            Cell::NotNeeded { policy } | Cell::Unavailable { policy } | Cell::Ended { policy } => {
-                StageRow {
-                    policy: policy.clone(),
-                    status: match c {
-                        Cell::NotNeeded { .. } => "not_needed",
-                        Cell::Unavailable { .. } => "unavailable",
-                        _ => "ended",
-                    },
-                    operational_load_mva: None,
-                    saved: None,
-                    reward: None,
-                    buses_lost: None,
-                    generators_lost: None,
-                    full_loads_lost: None,
-                    lines_lost: None,
-                }
+                buses_lost: r.map(|r| r.outcome.buses_lost),
+                generators_lost: r.map(|r| r.outcome.generators_lost),
+                full_loads_lost: r.map(|r| r.outcome.full_loads_lost),
+                lines_lost: r.map(|r| r.outcome.lines_lost + r.outcome.transformers_lost),
             }
         })
         .collect();
     EnumeratedSequence {
         sequence: s.names(),
+        acted: s.acted(),
         stages,
         value: s.value,
     }

@@ -12,6 +12,7 @@ mod budget;
 mod enumerate;
 mod error;
 mod experiment;
+mod gain;
 mod mdp;
 mod process;
 mod reward;
@@ -23,17 +24,25 @@ mod timeline;
 pub use budget::{estimate_with, Budget, HALVING_FIRST};
 pub use enumerate::{enumerate, Cell, Sequence};
 pub use error::SwitchError;
-pub use experiment::{run_experiments, EnumeratedSequence, Experiment, Report, StageRow};
+pub use experiment::{
+    run_experiments, EnumeratedSequence, EnumerationCheck, Experiment, Report, StageRow,
+};
+pub use gain::{
+    is_decision, outcome_key, summarise, whole_set, GainSummary, LevelGain, VersusFixed,
+    STRICT_GAIN,
+};
 pub use mdp::{
-    Exogenous, MdpConfig, MdpState, StageRecord, Step, StreamKey, Worker, World, WorldSpec,
+    Exogenous, MdpConfig, MdpState, StageAction, StageRecord, Step, StreamKey, Worker, World,
+    WorldSpec, NONE,
 };
 pub use process::Mdp;
 pub use reward::{counted_load_mva, stage_reward, terminal_reward, value, ValueKind};
 pub use rollout::{estimate, rollout, Estimate, Rollout};
 pub use sweep::{
-    branch_id, contingency_list, merge_records, pending, read_records, run_contingency, run_sweep,
-    trip_events, Contingency, ContingencySet, ExperimentRecord, JsonlWriter, MergeCheck,
-    OutcomeType, Shard, SweepBase, SweepConfig, SweepError, SweepRecord,
+    at_points, branch_id, contingency_list, failed_point_record, merge_records, pending,
+    read_records, run_contingency, run_sweep, trip_events, BaseLookup, Contingency, ContingencySet,
+    ExperimentRecord, JsonlWriter, MergeCheck, OperatingPoint, OutcomeType, Shard, StageSummary,
+    SweepBase, SweepBases, SweepConfig, SweepError, SweepRecord,
 };
 pub use switching::{argmax, switch, switch_from, DecisionRecord, SwitchConfig, SwitchRun};
 pub use timeline::{replay, TimelinePoint};

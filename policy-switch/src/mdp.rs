@@ -107,11 +107,29 @@ impl MdpState {
     }
 }
 
+/// Name recorded for a stage in which no remedial action acted (the band held at the
+/// dispatch time, or the policy had no action left): the system ran under protection only.
+pub const NONE: &str = "none";
+
+/// Why a stage ran the way it did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StageAction {
+    /// A policy acted at the dispatch time.
+    Acted,
+    /// The band held at the dispatch time: no RAS acted (the paper's `**`).
+    NotNeeded,
+    /// The band was broken but the policy had no action left (the paper's `I*`).
+    Unavailable,
+}
+
 /// What one stage did.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct StageRecord {
-    /// Policy applied.
+    /// Policy applied, or [`NONE`] when nothing acted.
     pub policy: String,
+    /// Whether a policy acted, and if not why.
+    pub action: StageAction,
     /// Dispatch time, s.
     pub t_start: f64,
     /// End of the stage, s.
@@ -129,7 +147,8 @@ pub struct StageRecord {
 /// The result of offering a state to a policy.
 #[derive(Debug, Clone)]
 pub enum Step<S = MdpState, R = StageRecord> {
-    /// Every energised bus is inside the band: no remedial action needed.
+    /// Nothing to act on in this state (a process without an idle stage). [`World`] never
+    /// returns it: a stage where the band holds runs under protection alone.
     NotNeeded,
     /// The policy has no action left (e.g. no further islanding level).
     Unavailable,
@@ -306,8 +325,9 @@ impl World {
         w.protection.restore(&s.protection);
     }
 
-    /// Offers state `s` to policy `p`: if the band holds, nothing is needed; otherwise the
-    /// policy's action is applied and the stage is simulated to the next dispatch time.
+    /// Offers state `s` to policy `p` for one stage. If the band holds, no RAS acts and the
+    /// stage runs under protection alone (recorded as [`NONE`]); otherwise the policy's
+    /// action is applied and the stage is simulated to the next dispatch time.
     /// `stream` draws the exogenous effects (`None`: deterministic).
     pub fn step(
         &self,
@@ -316,37 +336,50 @@ impl World {
         p: usize,
         stream: Option<StreamKey>,
     ) -> Result<Step, SwitchError> {
-        self.step_observed(w, s, p, stream, None::<fn(&Outcome)>)
+        self.step_observed(w, s, Some(p), stream, None::<fn(&Outcome)>)
     }
 
-    /// [`World::step`], calling `observe` with the outcome at every relay-grid point of the
-    /// stage when given.
+    /// Runs one stage from `s` with no remedial action (protection only): the stage of a
+    /// policy that has nothing left to do.
+    pub fn idle(
+        &self,
+        w: &mut Worker,
+        s: &MdpState,
+        stream: Option<StreamKey>,
+    ) -> Result<Step, SwitchError> {
+        self.step_observed(w, s, None, stream, None::<fn(&Outcome)>)
+    }
+
+    /// [`World::step`] (`p = Some`) or [`World::idle`] (`p = None`), calling `observe` with
+    /// the outcome at every relay-grid point of the stage when given.
     pub fn step_observed<F: FnMut(&Outcome)>(
         &self,
         w: &mut Worker,
         s: &MdpState,
-        p: usize,
+        p: Option<usize>,
         stream: Option<StreamKey>,
-        mut observe: Option<F>,
+        observe: Option<F>,
     ) -> Result<Step, SwitchError> {
         if s.outcome.collapsed || s.served_mva() <= 0.0 {
             return Ok(Step::Collapsed);
         }
-        if s.outcome.band_ok {
-            return Ok(Step::NotNeeded);
-        }
         self.restore(w, s);
         let mut memory = s.memory.clone();
-        let decision = {
-            let input = PolicyInput {
-                case: &self.case,
-                sim: &w.sim,
-            };
-            self.policies[p].decide(&input, &mut memory)?
+        let (policy, action, mut actions) = match p {
+            _ if s.outcome.band_ok => (NONE.to_string(), StageAction::NotNeeded, Vec::new()),
+            None => (NONE.to_string(), StageAction::Unavailable, Vec::new()),
+            Some(p) => {
+                let input = PolicyInput {
+                    case: &self.case,
+                    sim: &w.sim,
+                };
+                match self.policies[p].decide(&input, &mut memory)? {
+                    Decision::Act(a) => (self.policies[p].name(), StageAction::Acted, a),
+                    Decision::Unavailable => return Ok(Step::Unavailable),
+                }
+            }
         };
-        let Decision::Act(mut actions) = decision else {
-            return Ok(Step::Unavailable);
-        };
+        let n_actions = actions.len();
         if let (Some(key), true) = (stream, self.config.exogenous.is_on()) {
             actions.extend(self.draw_exogenous(&w.sim, key, s.stage));
         }
@@ -354,23 +387,7 @@ impl World {
         let t_end = t_start + self.config.dispatch_interval;
         let applied = actions.is_empty() || w.sim.apply_now(&actions).is_ok();
         let outcome = if applied {
-            match observe.as_mut() {
-                None => {
-                    w.protection.run_until(&mut w.sim, t_end, |_| {})?;
-                }
-                Some(f) => {
-                    let dt = self.protection.settings().interval_s;
-                    while w.sim.t() < t_end - 1e-9 {
-                        let t = (w.sim.t() + dt).min(t_end);
-                        w.protection.run_until(&mut w.sim, t, |_| {})?;
-                        f(&self.outcome(w));
-                        if w.protection.collapsed_at().is_some() {
-                            break;
-                        }
-                    }
-                }
-            }
-            self.outcome(w)
+            self.run_stage(w, t_end, observe)?
         } else {
             // The action left a network with no solution: a collapse at the dispatch time.
             let mut o = self.outcome(w);
@@ -382,15 +399,42 @@ impl World {
         let (l_t, l_prev) = (next.served_mva(), s.served_mva());
         let band = next.outcome.band_ok;
         let record = StageRecord {
-            policy: self.policies[p].name(),
+            policy,
+            action,
             t_start,
             t_end,
-            actions: actions.len(),
+            actions: n_actions,
             outcome: next.outcome.clone(),
             reward: stage_reward(l_t, l_prev, self.l_total, band),
             terminal_reward: terminal_reward(l_t, self.l_total, band),
         };
         Ok(Step::Advanced(Box::new(next), record))
+    }
+
+    /// Simulates under protection to `t_end` and returns the outcome there.
+    fn run_stage<F: FnMut(&Outcome)>(
+        &self,
+        w: &mut Worker,
+        t_end: f64,
+        observe: Option<F>,
+    ) -> Result<Outcome, SwitchError> {
+        match observe {
+            None => {
+                w.protection.run_until(&mut w.sim, t_end, |_| {})?;
+            }
+            Some(mut f) => {
+                let dt = self.protection.settings().interval_s;
+                while w.sim.t() < t_end - 1e-9 {
+                    let t = (w.sim.t() + dt).min(t_end);
+                    w.protection.run_until(&mut w.sim, t, |_| {})?;
+                    f(&self.outcome(w));
+                    if w.protection.collapsed_at().is_some() {
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(self.outcome(w))
     }
 
     /// Multiplicative load changes for one stage of one trajectory.

@@ -42,6 +42,25 @@ pub trait Mdp: Sync {
     ) -> Result<Step<Self::State, Self::Record>, SwitchError>;
     /// Value of the stages `records` run from `s0`.
     fn value(&self, s0: &Self::State, records: &[Self::Record]) -> f64;
+    /// Whether a policy must decide in `s` (for [`World`]: the band is broken). Where it
+    /// need not, the stage runs through [`Mdp::idle`]. Default: always.
+    fn needs_action(&self, _s: &Self::State) -> bool {
+        true
+    }
+    /// Runs one stage from `s` with no remedial action. The default has no such stage
+    /// ([`Step::NotNeeded`]: the trajectory ends there).
+    fn idle(
+        &self,
+        _w: &mut Self::Worker,
+        _s: &Self::State,
+        _stream: Option<StreamKey>,
+    ) -> Result<Step<Self::State, Self::Record>, SwitchError> {
+        Ok(Step::NotNeeded)
+    }
+    /// Name of the policy that acted in a stage (`"none"` when nothing did).
+    fn record_policy(&self, _r: &Self::Record) -> Option<String> {
+        None
+    }
 }
 
 impl Mdp for World {
@@ -74,7 +93,11 @@ impl Mdp for World {
     }
 
     fn is_terminal(&self, s: &MdpState) -> bool {
-        s.outcome.band_ok || s.outcome.collapsed || s.served_mva() <= 0.0
+        s.outcome.collapsed || s.served_mva() <= 0.0
+    }
+
+    fn needs_action(&self, s: &MdpState) -> bool {
+        !s.outcome.band_ok
     }
 
     fn is_stochastic(&self) -> bool {
@@ -93,5 +116,18 @@ impl Mdp for World {
 
     fn value(&self, s0: &MdpState, records: &[StageRecord]) -> f64 {
         self.value_of(s0, records)
+    }
+
+    fn idle(
+        &self,
+        w: &mut Worker,
+        s: &MdpState,
+        stream: Option<StreamKey>,
+    ) -> Result<Step<MdpState, StageRecord>, SwitchError> {
+        World::idle(self, w, s, stream)
+    }
+
+    fn record_policy(&self, r: &StageRecord) -> Option<String> {
+        Some(r.policy.clone())
     }
 }

@@ -1,6 +1,7 @@
-//! Base-policy rollouts and value estimates: a policy applies its action at every dispatch
-//! time until the horizon, until the band holds ("not needed" in the paper's Table 2), or
-//! until it has no action left.
+//! Base-policy rollouts and value estimates. A rollout runs to the horizon: at every
+//! dispatch time where the band is broken the policy acts; where the band holds, or the
+//! policy has no action left, the stage runs under protection alone. It ends early only
+//! when the system collapses or blacks out.
 
 use rayon::prelude::*;
 
@@ -19,7 +20,8 @@ pub struct Rollout<R> {
     pub admissible: bool,
 }
 
-/// Runs policy `p` from `s0` to the horizon.
+/// Runs policy `p` from `s0` to the horizon. A policy with no action at `s0` itself is
+/// inadmissible there.
 pub fn rollout<M: Mdp>(
     mdp: &M,
     w: &mut M::Worker,
@@ -30,17 +32,25 @@ pub fn rollout<M: Mdp>(
     let mut stages = Vec::new();
     let mut s = s0.clone();
     let mut admissible = true;
-    while mdp.stage(&s) < mdp.horizon() {
-        match mdp.advance(w, &s, p, stream)? {
+    while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
+        let step = if mdp.needs_action(&s) {
+            match mdp.advance(w, &s, p, stream)? {
+                Step::Unavailable if stages.is_empty() => {
+                    admissible = false;
+                    break;
+                }
+                Step::Unavailable => mdp.idle(w, &s, stream)?,
+                step => step,
+            }
+        } else {
+            mdp.idle(w, &s, stream)?
+        };
+        match step {
             Step::Advanced(next, record) => {
                 stages.push(record);
                 s = *next;
             }
-            Step::Unavailable => {
-                admissible &= !stages.is_empty();
-                break;
-            }
-            Step::NotNeeded | Step::Collapsed => break,
+            Step::NotNeeded | Step::Unavailable | Step::Collapsed => break,
         }
     }
     let value = mdp.value(s0, &stages);

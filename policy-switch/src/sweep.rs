@@ -113,6 +113,53 @@ impl SweepBase {
     }
 }
 
+/// The bases of a sweep, one per operating point. A point whose power flow or model failed
+/// holds the error instead, and its tasks are recorded as `power_flow_failed`.
+pub struct SweepBases {
+    points: Vec<(OperatingPoint, Result<SweepBase, String>)>,
+}
+
+impl SweepBases {
+    /// One base at the nominal operating point.
+    pub fn single(base: SweepBase) -> Self {
+        Self::new(vec![(OperatingPoint::NOMINAL, Ok(base))])
+    }
+
+    /// Bases for the given operating points.
+    pub fn new(points: Vec<(OperatingPoint, Result<SweepBase, String>)>) -> Self {
+        SweepBases { points }
+    }
+
+    /// The operating points, in order.
+    pub fn points(&self) -> Vec<OperatingPoint> {
+        self.points.iter().map(|(p, _)| *p).collect()
+    }
+
+    /// The base of operating point `p`.
+    pub fn get(&self, p: &OperatingPoint) -> Option<&Result<SweepBase, String>> {
+        self.points.iter().find(|(q, _)| q == p).map(|(_, b)| b)
+    }
+}
+
+/// Where a sweep finds the base of an operating point: one [`SweepBase`] serves the nominal
+/// point, [`SweepBases`] every point it holds.
+pub trait BaseLookup: Sync {
+    /// The base of `p`, the reason it has none, or `None` for a point it does not hold.
+    fn base_for(&self, p: &OperatingPoint) -> Option<Result<&SweepBase, &str>>;
+}
+
+impl BaseLookup for SweepBase {
+    fn base_for(&self, p: &OperatingPoint) -> Option<Result<&SweepBase, &str>> {
+        (*p == OperatingPoint::NOMINAL).then_some(Ok(self))
+    }
+}
+
+impl BaseLookup for SweepBases {
+    fn base_for(&self, p: &OperatingPoint) -> Option<Result<&SweepBase, &str>> {
+        self.get(p).map(|b| b.as_ref().map_err(String::as_str))
+    }
+}
+
 /// Which contingencies a sweep covers.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ContingencySet {
@@ -141,8 +188,32 @@ impl FromStr for ContingencySet {
     }
 }
 
-/// One contingency of the list: branches tripped together.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// An operating point of a sweep: a load level and, with operating-point noise, one
+/// Monte-Carlo sample of it.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OperatingPoint {
+    /// Every load's P and Q times this (generation re-dispatched to match).
+    pub load_scale: f64,
+    /// Monte-Carlo operating-point sample (`None` without operating-point noise).
+    pub op_sample: Option<usize>,
+}
+
+impl OperatingPoint {
+    /// The case as given.
+    pub const NOMINAL: OperatingPoint = OperatingPoint {
+        load_scale: 1.0,
+        op_sample: None,
+    };
+}
+
+impl Default for OperatingPoint {
+    fn default() -> Self {
+        Self::NOMINAL
+    }
+}
+
+/// One task of the list: branches tripped together at one operating point.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Contingency {
     /// Position in the full list (the record key).
     pub index: usize,
@@ -150,6 +221,19 @@ pub struct Contingency {
     pub branches: Vec<usize>,
     /// Branch ids `FROM-TO-CKT`.
     pub ids: Vec<String>,
+    /// The operating point.
+    pub point: OperatingPoint,
+}
+
+/// Every contingency of `list` at every operating point of `points` (point-major), indexed
+/// anew: the task list of a sweep over load levels and operating-point samples.
+pub fn at_points(list: &[Contingency], points: &[OperatingPoint]) -> Vec<Contingency> {
+    points
+        .iter()
+        .flat_map(|&point| list.iter().map(move |c| Contingency { point, ..c.clone() }))
+        .enumerate()
+        .map(|(index, c)| Contingency { index, ..c })
+        .collect()
 }
 
 /// The id `FROM-TO-CKT` of branch `b` (external bus numbers).
@@ -221,6 +305,7 @@ pub fn contingency_list(
             index,
             ids: branches.iter().map(|&b| branch_id(case, b)).collect(),
             branches,
+            point: OperatingPoint::NOMINAL,
         })
         .collect())
 }
@@ -276,6 +361,36 @@ pub enum OutcomeType {
     NotSaved,
     /// The simulation failed; recorded in `error`.
     NumericalFailure,
+    /// The operating point has no power-flow solution (or no dynamic model could be
+    /// initialised from it); recorded in `error`.
+    PowerFlowFailed,
+}
+
+/// One stage of an experiment's trajectory.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct StageSummary {
+    /// Policy that acted, or `none` (band held, or no action left).
+    pub policy: String,
+    /// Dispatch time, s.
+    pub t_start: f64,
+    /// End of the stage, s.
+    pub t_end: f64,
+    /// Served load at the end, MVA (0 after a collapse).
+    pub served_mva: f64,
+    /// Band satisfied at the end.
+    pub band_ok: bool,
+}
+
+impl From<&StageRecord> for StageSummary {
+    fn from(r: &StageRecord) -> Self {
+        StageSummary {
+            policy: r.policy.clone(),
+            t_start: r.t_start,
+            t_end: r.t_end,
+            served_mva: counted_load_mva(&r.outcome),
+            band_ok: r.outcome.band_ok,
+        }
+    }
 }
 
 /// One experiment of a contingency.
@@ -297,15 +412,18 @@ pub struct ExperimentRecord {
     pub full_loads_lost: usize,
     /// Lines and transformers lost at the end.
     pub lines_lost: usize,
-    /// Policies applied, one per stage.
+    /// Policies applied, one per stage (`none` where nothing acted).
     pub path: Vec<String>,
+    /// The stages to the horizon (empty in files older than the field).
+    #[serde(default)]
+    pub stages: Vec<StageSummary>,
     /// Look-ahead rollouts simulated for the decisions (0 for a base policy, which needs
     /// none).
     pub rollouts: usize,
 }
 
 impl ExperimentRecord {
-    fn at(end: &Outcome, value: f64, path: Vec<String>, rollouts: usize) -> Self {
+    fn at(end: &Outcome, value: f64, stages: &[StageRecord], rollouts: usize) -> Self {
         ExperimentRecord {
             value,
             served_mva: counted_load_mva(end),
@@ -315,15 +433,15 @@ impl ExperimentRecord {
             generators_lost: end.generators_lost,
             full_loads_lost: end.full_loads_lost,
             lines_lost: end.lines_lost + end.transformers_lost,
-            path,
+            path: stages.iter().map(|r| r.policy.clone()).collect(),
+            stages: stages.iter().map(StageSummary::from).collect(),
             rollouts,
         }
     }
 
     fn of_stages(world: &World, s0: &MdpState, stages: &[StageRecord], rollouts: usize) -> Self {
         let end = stages.last().map_or(&s0.outcome, |r| &r.outcome);
-        let path = stages.iter().map(|r| r.policy.clone()).collect();
-        Self::at(end, world.value_of(s0, stages), path, rollouts)
+        Self::at(end, world.value_of(s0, stages), stages, rollouts)
     }
 }
 
@@ -336,6 +454,12 @@ pub struct SweepRecord {
     pub total: usize,
     /// Branch ids `FROM-TO-CKT` tripped.
     pub contingency: Vec<String>,
+    /// Load level of the operating point (1 in files older than the field).
+    #[serde(default = "one")]
+    pub load_scale: f64,
+    /// Monte-Carlo operating-point sample, with operating-point noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub op_sample: Option<usize>,
     /// Outcome type of the switching experiment.
     pub outcome: OutcomeType,
     /// First dispatch time (the band first broken), s; `None` when stable or failed.
@@ -355,7 +479,18 @@ pub struct SweepRecord {
     pub wall_s: f64,
 }
 
+fn one() -> f64 {
+    1.0
+}
+
 impl SweepRecord {
+    /// Whether this record is the result of task `c`.
+    pub fn is_of(&self, c: &Contingency) -> bool {
+        self.contingency == c.ids
+            && self.load_scale == c.point.load_scale
+            && self.op_sample == c.point.op_sample
+    }
+
     /// The record with its wall time zeroed: what must not depend on the machine.
     pub fn without_timing(&self) -> SweepRecord {
         SweepRecord {
@@ -432,6 +567,8 @@ pub fn run_contingency(
         index: c.index,
         total,
         contingency: c.ids.clone(),
+        load_scale: c.point.load_scale,
+        op_sample: c.point.op_sample,
         outcome: ev.outcome,
         t_first_dispatch: ev.t_first_dispatch,
         rollouts: ev.experiments.values().map(|e| e.rollouts).sum(),
@@ -440,6 +577,30 @@ pub fn run_contingency(
         theorem1_gap: ev.theorem1_gap,
         error,
         wall_s: t0.elapsed().as_secs_f64(),
+    }
+}
+
+/// The record of a task whose operating point has no base (`message` says why).
+pub fn failed_point_record(
+    c: &Contingency,
+    total: usize,
+    cfg: &SweepConfig,
+    message: &str,
+) -> SweepRecord {
+    SweepRecord {
+        index: c.index,
+        total,
+        contingency: c.ids.clone(),
+        load_scale: c.point.load_scale,
+        op_sample: c.point.op_sample,
+        outcome: OutcomeType::PowerFlowFailed,
+        t_first_dispatch: None,
+        experiments: BTreeMap::new(),
+        theorem1_gap: None,
+        rollouts: 0,
+        budget: cfg.switch.budget,
+        error: Some(message.to_string()),
+        wall_s: 0.0,
     }
 }
 
@@ -465,7 +626,7 @@ fn evaluate(
             world.l_total(),
         );
         for key in names.iter().chain(std::iter::once(&whole_key)) {
-            experiments.insert(key.clone(), ExperimentRecord::at(&end, v, Vec::new(), 0));
+            experiments.insert(key.clone(), ExperimentRecord::at(&end, v, &[], 0));
         }
         return Ok(Evaluated {
             outcome: OutcomeType::Stable,
@@ -532,14 +693,15 @@ fn evaluate(
 /// Runs the contingencies `todo` of `list` on a pool of `cfg.jobs` threads, handing every
 /// record to `sink` as soon as it is done (in completion order). Stops at the first error
 /// of `sink`.
-pub fn run_sweep<F>(
-    base: &SweepBase,
+pub fn run_sweep<B, F>(
+    bases: &B,
     list: &[Contingency],
     todo: &[usize],
     cfg: &SweepConfig,
     sink: F,
 ) -> Result<(), SweepError>
 where
+    B: BaseLookup + ?Sized,
     F: Fn(SweepRecord) -> Result<(), SweepError> + Sync,
 {
     if cfg.jobs == 0 {
@@ -550,15 +712,30 @@ where
             "no contingency {bad} in the list"
         )));
     }
+    if let Some(c) = todo
+        .iter()
+        .map(|&k| &list[k])
+        .find(|c| bases.base_for(&c.point).is_none())
+    {
+        return Err(SweepError::Args(format!(
+            "no base for the operating point of contingency {} (load scale {})",
+            c.index, c.point.load_scale
+        )));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(cfg.jobs)
         .build()
         .map_err(|e| SweepError::Args(format!("thread pool: {e}")))?;
     let total = list.len();
     pool.install(|| {
-        todo.par_iter()
-            .with_max_len(1)
-            .try_for_each(|&k| sink(run_contingency(base, &list[k], total, cfg)))
+        todo.par_iter().with_max_len(1).try_for_each(|&k| {
+            let c = &list[k];
+            sink(match bases.base_for(&c.point) {
+                Some(Ok(base)) => run_contingency(base, c, total, cfg),
+                Some(Err(m)) => failed_point_record(c, total, cfg, m),
+                None => failed_point_record(c, total, cfg, "no base for this operating point"),
+            })
+        })
     })
 }
 
@@ -571,8 +748,7 @@ pub fn pending(
 ) -> Result<Vec<usize>, SweepError> {
     let mut have = vec![false; list.len()];
     for r in done {
-        let fits =
-            r.total == list.len() && list.get(r.index).is_some_and(|c| c.ids == r.contingency);
+        let fits = r.total == list.len() && list.get(r.index).is_some_and(|c| r.is_of(c));
         if !fits {
             return Err(SweepError::Inconsistent(format!(
                 "record {} ({}) does not belong to this contingency list of {}: \

@@ -3,7 +3,7 @@
 
 use crate::budget::{estimate_with, Budget};
 use crate::error::SwitchError;
-use crate::mdp::{Step, StreamKey};
+use crate::mdp::{Step, StreamKey, NONE};
 use crate::process::Mdp;
 use crate::rollout::Estimate;
 
@@ -44,7 +44,7 @@ pub struct DecisionRecord {
 /// The trajectory the engine produced.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SwitchRun<R = crate::mdp::StageRecord> {
-    /// Policies applied, one per stage.
+    /// Policies applied, one per stage (`"none"` where nothing acted).
     pub path: Vec<String>,
     /// The stages as they happened.
     pub stages: Vec<R>,
@@ -101,36 +101,72 @@ pub fn switch_from<M: Mdp>(
     };
     while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
         let stage = mdp.stage(&s);
-        let estimates = match first.take() {
-            Some(known) => known,
-            None => estimate_with(
-                mdp,
-                &s,
-                set,
-                cfg.rollouts,
-                decision_seed(cfg.seed, stage),
-                cfg.budget,
-            )?,
+        let step = if mdp.needs_action(&s) {
+            let known = first.take().filter(|_| stage == mdp.stage(s0));
+            decide(mdp, w, &s, set, cfg, known, real, &mut run.decisions)?
+        } else {
+            mdp.idle(w, &s, Some(real))?
         };
-        let best = argmax(&estimates);
-        run.decisions.push(DecisionRecord {
-            t: mdp.time(&s),
-            stage,
-            chosen: best.map(|k| estimates[k].policy.clone()),
-            estimates,
-        });
-        let Some(k) = best else { break };
-        match mdp.advance(w, &s, set[k], Some(real))? {
-            Step::Advanced(next, record) => {
-                run.path.push(mdp.policy_name(set[k]));
-                run.stages.push(record);
-                s = *next;
-            }
-            Step::NotNeeded | Step::Unavailable | Step::Collapsed => break,
-        }
+        let Step::Advanced(next, record) = step else {
+            break;
+        };
+        // A process whose records do not name their policy: the decision made at this stage.
+        let decided = || {
+            run.decisions
+                .last()
+                .filter(|d| d.stage == stage)
+                .and_then(|d| d.chosen.clone())
+        };
+        let name = mdp.record_policy(&record).or_else(decided);
+        run.path.push(name.unwrap_or_else(|| NONE.into()));
+        run.stages.push(record);
+        s = *next;
     }
     run.value = mdp.value(s0, &run.stages);
     Ok(run)
+}
+
+/// One decision at `s`: estimates every policy of `set` (or takes the known ones), records
+/// the decision and runs the stage of the best admissible policy; with none admissible, or
+/// should the chosen policy find nothing to do on the real trajectory, the stage runs with
+/// no action.
+#[allow(clippy::too_many_arguments)]
+fn decide<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s: &M::State,
+    set: &[usize],
+    cfg: &SwitchConfig,
+    known: Option<Vec<Estimate>>,
+    real: StreamKey,
+    decisions: &mut Vec<DecisionRecord>,
+) -> Result<Step<M::State, M::Record>, SwitchError> {
+    let stage = mdp.stage(s);
+    let estimates = match known {
+        Some(known) => known,
+        None => estimate_with(
+            mdp,
+            s,
+            set,
+            cfg.rollouts,
+            decision_seed(cfg.seed, stage),
+            cfg.budget,
+        )?,
+    };
+    let best = argmax(&estimates);
+    decisions.push(DecisionRecord {
+        t: mdp.time(s),
+        stage,
+        chosen: best.map(|k| estimates[k].policy.clone()),
+        estimates,
+    });
+    match best {
+        Some(k) => match mdp.advance(w, s, set[k], Some(real))? {
+            Step::Unavailable => mdp.idle(w, s, Some(real)),
+            step => Ok(step),
+        },
+        None => mdp.idle(w, s, Some(real)),
+    }
 }
 
 /// Index of the admissible estimate with the largest mean (the first on ties), among those

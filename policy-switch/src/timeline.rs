@@ -19,25 +19,25 @@ pub struct TimelinePoint {
     pub stage: usize,
 }
 
-/// Replays `path` (policy indices) from `s0`, sampling every relay interval. Exogenous
-/// effects are off, so the replay is the deterministic trajectory of the path.
+/// Replays `path` (policy indices; `None` for a stage in which nothing acted) from `s0`,
+/// sampling every relay interval. Exogenous effects are off, so the replay is the
+/// deterministic trajectory of the path.
 pub fn replay(
     world: &World,
     s0: &MdpState,
-    path: &[usize],
+    path: &[Option<usize>],
 ) -> Result<Vec<TimelinePoint>, SwitchError> {
     let mut w = world.worker()?;
     let mut points = vec![point(&s0.outcome, 0)];
     let mut s = s0.clone();
     for (k, &p) in path.iter().enumerate() {
         let mut stage_points = Vec::new();
-        let step = world.step_observed(
-            &mut w,
-            &s,
-            p,
-            None,
-            Some(|o: &relays::Outcome| stage_points.push(point(o, k))),
-        )?;
+        let observe = Some(|o: &relays::Outcome| stage_points.push(point(o, k)));
+        let mut step = world.step_observed(&mut w, &s, p, None, observe)?;
+        if matches!(step, Step::Unavailable) {
+            let observe = Some(|o: &relays::Outcome| stage_points.push(point(o, k)));
+            step = world.step_observed(&mut w, &s, None, None, observe)?;
+        }
         points.extend(stage_points);
         match step {
             Step::Advanced(next, _) => s = *next,

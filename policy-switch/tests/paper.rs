@@ -55,6 +55,7 @@ fn paper_n2_experiments() {
         &s0,
         &[vec![0], vec![1], vec![0, 1]],
         &SwitchConfig::default(),
+        true,
     )
     .unwrap();
     assert!(report.theorem1_holds);
@@ -62,7 +63,7 @@ fn paper_n2_experiments() {
     // Every tabled number comes from the simulation: the served load of a stage that ran is
     // the relays' outcome, and its reward is the table formula of it.
     for seq in &report.enumeration {
-        for st in seq.stages.iter().filter(|st| st.status == "ran") {
+        for st in seq.stages.iter().filter(|st| st.status != "ended") {
             let (l, b, r) = (
                 st.operational_load_mva.unwrap(),
                 st.saved.unwrap(),
@@ -109,4 +110,68 @@ fn stochastic_decisions_are_identical_at_one_and_two_threads() {
     assert_eq!(a.decisions, b.decisions);
     assert_eq!(a.value.to_bits(), b.value.to_bits());
     assert_eq!(a.decisions[0].estimates[0].rollouts, 2);
+}
+
+#[test]
+fn every_trajectory_runs_to_the_horizon_and_idle_stages_are_none() {
+    let world = world(MdpConfig::default());
+    let mut w = world.worker().unwrap();
+    let s0 = world.initial_state(&mut w).unwrap().unwrap();
+    let horizon = s0.outcome.t + 3.0 * world.config().dispatch_interval;
+    let report = run_experiments(
+        &world,
+        &s0,
+        &[vec![0], vec![1], vec![0, 1]],
+        &SwitchConfig::default(),
+        true,
+    )
+    .unwrap();
+    for e in &report.experiments {
+        let stages = &e.run.stages;
+        let last = stages.last().expect("at least one stage");
+        if last.outcome.collapsed || last.outcome.served_mva <= 0.0 {
+            continue;
+        }
+        assert_eq!(stages.len(), 3, "{:?}: {:?}", e.policies, e.path);
+        assert!(
+            (last.t_end - horizon).abs() < 1e-6,
+            "{} vs {horizon}",
+            last.t_end
+        );
+        for (k, st) in stages.iter().enumerate() {
+            // A stage that starts with the band held has no policy acting.
+            let band_at_start = if k == 0 {
+                s0.outcome.band_ok
+            } else {
+                stages[k - 1].outcome.band_ok
+            };
+            if band_at_start {
+                assert_eq!(st.policy, policy_switch::NONE);
+                assert_eq!(st.action, policy_switch::StageAction::NotNeeded);
+                assert_eq!(st.actions, 0);
+            }
+            assert_eq!(e.path[k], st.policy);
+        }
+        // The value is read at the horizon.
+        let expect = last.terminal_reward;
+        assert!((e.value - expect).abs() < 1e-12);
+    }
+    // The enumeration's constant sequences are the single-policy experiments.
+    let check = report.enumeration_check.as_ref().unwrap();
+    assert!(
+        check.at_least_every_constant && check.at_most_the_best,
+        "{check:?}"
+    );
+    for (p, name) in ["I", "LS"].iter().enumerate() {
+        let seq = report
+            .enumeration
+            .iter()
+            .find(|e| e.sequence.iter().all(|s| s == name))
+            .unwrap();
+        assert_eq!(
+            seq.value.to_bits(),
+            report.experiments[p].value.to_bits(),
+            "{name}"
+        );
+    }
 }

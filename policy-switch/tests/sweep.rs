@@ -84,8 +84,8 @@ fn fixture() -> &'static Fixture {
 }
 
 /// Runs `todo` and returns the records in list order, wall time zeroed.
-fn collect(
-    base: &SweepBase,
+fn collect<B: policy_switch::BaseLookup>(
+    base: &B,
     list: &[Contingency],
     todo: &[usize],
     cfg: &SweepConfig,
@@ -240,6 +240,8 @@ fn synthetic(index: usize, total: usize, value: f64) -> SweepRecord {
         index,
         total,
         contingency: vec![format!("{index}-99-1")],
+        load_scale: 1.0,
+        op_sample: None,
         outcome: OutcomeType::Saved,
         t_first_dispatch: Some(2.0),
         experiments: BTreeMap::new(),
@@ -272,4 +274,73 @@ fn merge_reports_duplicates_conflicts_and_gaps() {
     assert!(merge_records(vec![synthetic(0, 5, 0.0), synthetic(1, 6, 0.0)]).is_err());
     let (_, ok) = merge_records((0..3).map(|k| synthetic(k, 3, 0.0)).collect()).unwrap();
     assert!(ok.is_complete());
+}
+
+#[test]
+fn load_levels_are_keyed_tasks_and_a_point_without_power_flow_is_recorded() {
+    use grid_model::dynamics::initial_pf::solve_initial;
+    use grid_model::operating_point::at_load_scale;
+    use policy_switch::{at_points, OperatingPoint, SweepBases};
+    let f = fixture();
+    let paper = vec![f.list[f.todo[0]].clone()];
+    let stressed = OperatingPoint {
+        load_scale: 1.05,
+        op_sample: None,
+    };
+    let impossible = OperatingPoint {
+        load_scale: 3.0,
+        op_sample: None,
+    };
+    let tasks = at_points(&paper, &[OperatingPoint::NOMINAL, stressed, impossible]);
+    assert_eq!(tasks.iter().map(|c| c.index).collect::<Vec<_>>(), [0, 1, 2]);
+    assert!(tasks.iter().all(|c| c.ids == paper[0].ids));
+    let b = &f.base;
+    let case = at_load_scale(&b.case, 1.05).unwrap();
+    let pf = solve_initial(&case, &PfOptions::default())
+        .unwrap()
+        .solution;
+    let dyn_data = b.dyn_data.clone().unwrap();
+    let built = build(&case, &dyn_data, &pf, &DynamicOptions::default()).unwrap();
+    let at = |case, built| SweepBase {
+        case,
+        dyn_data: Some(dyn_data.clone()),
+        built,
+        sim_opts: b.sim_opts.clone(),
+        relays: b.relays.clone(),
+        limits: b.limits.clone(),
+        policies: b.policies.clone(),
+        config: b.config.clone(),
+    };
+    let no_room = at_load_scale(&b.case, 3.0).unwrap_err().to_string();
+    let bases = SweepBases::new(vec![
+        (
+            OperatingPoint::NOMINAL,
+            Ok(at(b.case.clone(), b.built.clone())),
+        ),
+        (stressed, Ok(at(case, built))),
+        (impossible, Err(no_room.clone())),
+    ]);
+    let recs = collect(&bases, &tasks, &[0, 1, 2], &f.cfg);
+    // The nominal task is the nominal sweep's record of the same contingency.
+    let nominal = &f.baseline[0];
+    assert_eq!(recs[0].experiments, nominal.experiments);
+    assert_eq!(recs[0].load_scale, 1.0);
+    assert_eq!(recs[1].load_scale, 1.05);
+    assert_ne!(
+        recs[1].experiments, nominal.experiments,
+        "a load level changes the run"
+    );
+    assert_eq!(recs[2].outcome, OutcomeType::PowerFlowFailed);
+    assert_eq!(recs[2].error.as_deref(), Some(no_room.as_str()));
+    // Resume keys on (load scale, contingency): a record of another level does not fit.
+    assert_eq!(pending(&tasks, Shard::ALL, &recs[..1]).unwrap(), [1, 2]);
+    let mut wrong = recs[1].clone();
+    wrong.load_scale = 1.10;
+    assert!(pending(&tasks, Shard::ALL, &[wrong]).is_err());
+    // Old files without the fields read as the nominal level.
+    let mut json: serde_json::Value = serde_json::to_value(&recs[0]).unwrap();
+    json.as_object_mut().unwrap().remove("load_scale");
+    let old: SweepRecord = serde_json::from_value(json).unwrap();
+    assert_eq!(old.load_scale, 1.0);
+    assert_eq!(old.op_sample, None);
 }

@@ -1,35 +1,12 @@
 //! `gridswitch islands`: compute (or validate) the islanding levels of a case, print a
 //! summary and optionally write the cut-set JSON.
 
-use std::path::PathBuf;
-
 use anyhow::Context;
 use grid_model::io::read_case;
 use ras_policies::{IslandingLevels, IslandingOptions};
 
 use super::Outcome;
-
-/// Arguments of `gridswitch islands`.
-#[derive(Debug, clap::Args)]
-pub struct IslandsArgs {
-    /// Case file (MATPOWER `.m` or PSS/E `.raw`).
-    pub case: PathBuf,
-    /// Levels to compute at most (level 1: 2 islands, level 2: 4, …).
-    #[arg(long, default_value_t = 2)]
-    pub levels: usize,
-    /// Imbalance bound of a new island as a fraction of its parent's load.
-    #[arg(long, default_value_t = IslandingOptions::default().max_imbalance_fraction)]
-    pub max_imbalance: f64,
-    /// Least share of its parent's buses each new island must hold.
-    #[arg(long, default_value_t = IslandingOptions::default().min_share)]
-    pub min_share: f64,
-    /// Validate this cut-set JSON against the case instead of computing levels.
-    #[arg(long)]
-    pub cuts: Option<PathBuf>,
-    /// Write the cut sets as JSON here.
-    #[arg(long)]
-    pub out: Option<PathBuf>,
-}
+use crate::args::IslandsArgs;
 
 /// Runs the subcommand.
 pub fn run(args: &IslandsArgs) -> anyhow::Result<Outcome> {

@@ -2,26 +2,12 @@
 //! order, checking for duplicates, conflicts and gaps.
 
 use std::io::Write;
-use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use policy_switch::{merge_records, read_records};
 
 use super::Outcome;
-
-/// Arguments of `gridswitch merge`.
-#[derive(Debug, clap::Args)]
-pub struct MergeArgs {
-    /// Results files (JSON Lines) of the shards.
-    #[arg(required = true)]
-    pub inputs: Vec<PathBuf>,
-    /// Merged results file.
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Write the merged file even when contingencies are missing.
-    #[arg(long)]
-    pub allow_gaps: bool,
-}
+use crate::args::MergeArgs;
 
 fn preview(v: &[usize]) -> String {
     let head: Vec<String> = v.iter().take(10).map(|k| k.to_string()).collect();

@@ -1,26 +1,12 @@
 //! `gridswitch n1-limits CASE [--margin 0.10] --out limits.json`: N-1-secure branch limits
 //! (the largest AC flow over every N-1 branch outage, plus a margin).
 
-use std::path::PathBuf;
-
 use anyhow::Context;
 use grid_model::io::read_case;
 use grid_model::powerflow::PfOptions;
 
 use super::Outcome;
-
-/// Arguments of `gridswitch n1-limits`.
-#[derive(Debug, clap::Args)]
-pub struct N1LimitsArgs {
-    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
-    pub case: PathBuf,
-    /// Margin added to each branch's worst N-1 flow (0.10 = 10 %, as in the paper).
-    #[arg(long, default_value_t = 0.10)]
-    pub margin: f64,
-    /// Output JSON file.
-    #[arg(long)]
-    pub out: PathBuf,
-}
+use crate::args::N1LimitsArgs;
 
 /// Runs the command.
 pub fn run(a: &N1LimitsArgs) -> anyhow::Result<Outcome> {

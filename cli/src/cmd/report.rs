@@ -4,7 +4,6 @@
 //! the same list and how often the two made the same decisions.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use anyhow::{bail, Context};
 use plotters::coord::Shift;
@@ -12,21 +11,8 @@ use plotters::prelude::*;
 use policy_switch::{read_records, ExperimentRecord, OutcomeType, SweepRecord};
 
 use super::Outcome;
+use crate::args::ReportArgs;
 use crate::plot::{save, Figure, PlotError};
-
-/// Arguments of `gridswitch report`.
-#[derive(Debug, clap::Args)]
-pub struct ReportArgs {
-    /// Results file (JSON Lines) of a sweep or a merge.
-    pub results: PathBuf,
-    /// Report directory (report.md and PNG plots).
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Results of the same contingency list with another rollout budget (normally
-    /// `--budget uniform`): adds the rollouts saved and the agreement of the decisions.
-    #[arg(long)]
-    pub baseline: Option<PathBuf>,
-}
 
 /// Two values within this are a tie.
 const TIE: f64 = 1e-9;
@@ -61,13 +47,7 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
 }
 
 fn outcome_name(o: OutcomeType) -> &'static str {
-    match o {
-        OutcomeType::Stable => "stable",
-        OutcomeType::Saved => "saved",
-        OutcomeType::NotSaved => "not_saved",
-        OutcomeType::Collapsed => "collapsed",
-        OutcomeType::NumericalFailure => "numerical_failure",
-    }
+    policy_switch::outcome_key(o)
 }
 
 fn outcome_table(records: &[SweepRecord]) -> String {

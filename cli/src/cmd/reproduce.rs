@@ -1,28 +1,25 @@
-//! `gridswitch reproduce` (the paper's Tables 1 and 2 on the embedded IEEE 39) and
-//! `gridswitch switch` (the same engine on any case and contingency).
+//! `gridswitch reproduce` (the paper's Tables 1 and 2 on the embedded IEEE 39, at the
+//! nominal and at a stressed operating point) and `gridswitch switch` (the same engine on
+//! any case and contingency).
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use grid_model::dynamics::build::{build, DynamicOptions};
 use grid_model::dynamics::event::EventSpec;
-use grid_model::dynamics::sim::SimOptions;
 use grid_model::dynamics::trajectory::Trajectory;
 use grid_model::io::dyr::{parse_dyr, read_dyr, DynamicData};
 use grid_model::io::psse_raw::parse_raw;
 use grid_model::io::read_case;
-use grid_model::powerflow::{solve_ac, PfOptions};
 use grid_model::Case;
 use policy_switch::{
-    replay, run_experiments, Exogenous, MdpConfig, Report, SweepBase, SwitchConfig, ValueKind,
+    replay, rollout, run_experiments, MdpState, OperatingPoint, Report, SwitchConfig, ValueKind,
     World,
 };
-use ras_policies::{build_policies, IslandingLevels, IslandingOptions};
 
 use super::Outcome;
 use crate::args::{EngineArgs, ReproduceArgs, SwitchArgs};
+use crate::engine::{progress, single_load_scale, Common, OpNoise};
 use crate::plot::{save, Panel, TrajectoryFigure};
 
 /// The paper's IEEE 39 data (GENROU + IEEET1 + IEEEG2), embedded.
@@ -30,41 +27,84 @@ const PAPER_RAW: &str = include_str!("../../../cases/ieee39/ieee39_paper.raw");
 const PAPER_DYR: &str = include_str!("../../../cases/ieee39/ieee39_paper.dyr");
 /// The paper's N-2 contingency.
 const PAPER_N2: [&str; 2] = ["trip:19-20:1.0", "trip:2-25:1.0"];
+/// The stressed point is searched on this grid of load scales (hundredths).
+const STRESS_GRID: std::ops::RangeInclusive<u32> = 100..=130;
+
+/// One operating point of a run: its name, load scale and report (`None` when the band
+/// holds after the contingency and nothing is needed).
+struct Scenario {
+    name: &'static str,
+    load_scale: f64,
+    world: World,
+    s0: Option<MdpState>,
+    report: Option<Report>,
+}
 
 /// Runs `gridswitch reproduce`.
 pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
+    let t0 = Instant::now();
     let case = parse_raw(PAPER_RAW, Path::new("ieee39_paper.raw (embedded)"))?;
     let dyn_data = parse_dyr(PAPER_DYR, Path::new("ieee39_paper.dyr (embedded)"), &case)?;
     let contingency: Vec<EventSpec> = PAPER_N2
         .iter()
         .map(|s| s.parse())
         .collect::<Result<_, _>>()?;
-    let policies = "I,LS";
     let subsets = vec![vec![0], vec![1], vec![0, 1]];
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("gridswitch-report"));
-    run_engine(
-        &case,
-        dyn_data,
-        contingency,
-        policies,
-        &subsets,
-        &args.engine,
-        &out,
-    )
+    let common = Common::new(&case, "I,LS", &args.engine, t0)?;
+    let cfg = switch_config(&args.engine);
+    let nominal_scale = single_load_scale(&args.engine)?;
+    let run = |name, load_scale| -> anyhow::Result<Scenario> {
+        scenario(
+            &common,
+            &case,
+            &dyn_data,
+            &contingency,
+            name,
+            load_scale,
+            &subsets,
+            &cfg,
+            true,
+        )
+    };
+    let mut scenarios = vec![run("nominal", nominal_scale)?];
+    progress("nominal point done; searching the stressed point", t0);
+    let search = stress_search(&common, &case, &dyn_data, &contingency)?;
+    if let Some(l) = search.found {
+        scenarios.push(run("stressed", l)?);
+    }
+    for sc in &scenarios {
+        println!(
+            "\n== {} operating point (load scale {:.2}) ==",
+            sc.name, sc.load_scale
+        );
+        match &sc.report {
+            Some(r) => print_tables(r),
+            None => println!(
+                "The band 0.9–1.12 pu holds after the contingency: no remedial action is needed."
+            ),
+        }
+    }
+    println!("\n{}", search.summary());
+    write_reproduction(&scenarios, &search, &out)?;
+    progress(&format!("report written to {}", out.display()), t0);
+    Ok(Outcome::Success)
 }
 
 /// Runs `gridswitch switch`.
 pub fn run_switch(args: &SwitchArgs) -> anyhow::Result<Outcome> {
+    let t0 = Instant::now();
     let case = read_case(&args.case).with_context(|| format!("reading {}", args.case.display()))?;
     let dyn_data =
         read_dyr(&args.dyr, &case).with_context(|| format!("reading {}", args.dyr.display()))?;
     if args.event.is_empty() {
         bail!("give the contingency with at least one --event");
     }
-    let n = ras_policies::parse_policy_list(&args.policies)?.len();
+    let common = Common::new(&case, &args.policies, &args.engine, t0)?;
+    let n = common.policy_count();
     let mut subsets: Vec<Vec<usize>> = (0..n).map(|p| vec![p]).collect();
     if n > 1 {
         subsets.push((0..n).collect());
@@ -73,112 +113,183 @@ pub fn run_switch(args: &SwitchArgs) -> anyhow::Result<Outcome> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("gridswitch-switch"));
-    run_engine(
+    let cfg = switch_config(&args.engine);
+    let sc = scenario(
+        &common,
         &case,
-        dyn_data,
-        args.event.clone(),
-        &args.policies,
+        &dyn_data,
+        &args.event,
+        "given",
+        single_load_scale(&args.engine)?,
         &subsets,
-        &args.engine,
-        &out,
-    )
-}
-
-fn relay_settings(engine: &EngineArgs) -> anyhow::Result<relays::Settings> {
-    let Some(path) = &engine.relays else {
-        return Ok(relays::Settings::default());
-    };
-    relays::Settings::read(path).with_context(|| format!("relay settings {}", path.display()))
-}
-
-pub(crate) fn progress(msg: &str, t0: Instant) {
-    eprintln!("[{:7.2} s] {msg}", t0.elapsed().as_secs_f64());
-}
-
-/// Builds the contingency-independent parts of an engine run once: power flow, dynamic
-/// model, N-1 line limits, islanding levels and the policy set (shared by `switch`,
-/// `reproduce` and `sweep`).
-pub fn build_base(
-    case: &Case,
-    dyn_data: DynamicData,
-    policy_list: &str,
-    engine: &EngineArgs,
-    t0: Instant,
-) -> anyhow::Result<SweepBase> {
-    let pf = solve_ac(case, &PfOptions::default()).context("power flow")?;
-    let built = build(case, &dyn_data, &pf, &DynamicOptions::default())
-        .context("building the dynamic model")?;
-    progress("model built; computing N-1 line limits", t0);
-    let limits =
-        relays::n1_limits(case, engine.margin, &PfOptions::default()).context("N-1 line limits")?;
-    let levels = Arc::new(
-        IslandingLevels::compute(case, &IslandingOptions::default()).context("islanding levels")?,
-    );
-    let policies = build_policies(policy_list, Some(&levels))?;
-    let names: Vec<String> = policies.iter().map(|p| p.name()).collect();
-    progress(
-        &format!(
-            "{} islanding levels; policies {}",
-            levels.levels.len(),
-            names.join(", ")
-        ),
-        t0,
-    );
-    let config = MdpConfig {
-        dispatch_interval: engine.dispatch,
-        stages: engine.stages,
-        value: engine.value.into(),
-        l_total_mva: engine.l_total,
-        exogenous: Exogenous {
-            load_noise: engine.load_noise,
-        },
-        ..Default::default()
-    };
-    Ok(SweepBase {
-        case: case.clone(),
-        dyn_data: Some(dyn_data),
-        built,
-        sim_opts: SimOptions::default(),
-        relays: relay_settings(engine)?,
-        limits: Some(limits),
-        policies,
-        config,
-    })
-}
-
-fn run_engine(
-    case: &Case,
-    dyn_data: DynamicData,
-    contingency: Vec<EventSpec>,
-    policy_list: &str,
-    subsets: &[Vec<usize>],
-    engine: &EngineArgs,
-    out: &Path,
-) -> anyhow::Result<Outcome> {
-    let t0 = Instant::now();
-    let base = build_base(case, dyn_data, policy_list, engine, t0)?;
-    let names: Vec<String> = base.policies.iter().map(|p| p.name()).collect();
-    let world = base.world(contingency)?;
-    let mut w = world.worker()?;
-    let Some(s0) = world.initial_state(&mut w)? else {
+        &cfg,
+        args.enumerate,
+    )?;
+    let (Some(report), Some(s0)) = (&sc.report, &sc.s0) else {
         println!("The band 0.9–1.12 pu holds after the contingency: no remedial action is needed.");
         return Ok(Outcome::Success);
     };
-    progress(
-        &format!("band broken at t = {:.1} s: first dispatch", s0.outcome.t),
-        t0,
-    );
-    let cfg = SwitchConfig {
+    progress("experiments done", t0);
+    print_tables(report);
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut md = String::from("# gridswitch policy-switching report\n\n");
+    md.push_str(&write_scenario(&sc.world, s0, report, &out, "")?);
+    std::fs::write(out.join("report.md"), md)?;
+    std::fs::write(
+        out.join("results.json"),
+        serde_json::to_string_pretty(&ResultsJson::of(report))? + "\n",
+    )?;
+    if args.enumerate {
+        let json = serde_json::json!({
+            "enumeration": report.enumeration,
+            "check": report.enumeration_check,
+        });
+        std::fs::write(
+            out.join("enumeration.json"),
+            serde_json::to_string_pretty(&json)? + "\n",
+        )?;
+        if let Some(c) = &report.enumeration_check {
+            println!(
+                "\nBrute force: V_switch = {:.4}; best constant sequence {:.4} ({}); best sequence {:.4} ({}).",
+                c.switching,
+                c.best_constant,
+                if c.at_least_every_constant { "≤ V_switch" } else { "ABOVE V_switch" },
+                c.best,
+                if c.at_most_the_best { "≥ V_switch" } else { "BELOW V_switch" },
+            );
+        }
+    }
+    progress(&format!("report written to {}", out.display()), t0);
+    Ok(Outcome::Success)
+}
+
+fn switch_config(engine: &EngineArgs) -> SwitchConfig {
+    SwitchConfig {
         rollouts: engine.rollouts,
         seed: engine.seed,
         budget: engine.budget,
+    }
+}
+
+/// Builds the operating point, runs the contingency to the first dispatch and the
+/// experiments from there.
+#[allow(clippy::too_many_arguments)]
+fn scenario(
+    common: &Common,
+    case: &Case,
+    dyn_data: &DynamicData,
+    contingency: &[EventSpec],
+    name: &'static str,
+    load_scale: f64,
+    subsets: &[Vec<usize>],
+    cfg: &SwitchConfig,
+    enumerate: bool,
+) -> anyhow::Result<Scenario> {
+    let point = OperatingPoint {
+        load_scale,
+        op_sample: None,
     };
-    let report = run_experiments(&world, &s0, subsets, &cfg)?;
-    progress("experiments and enumeration done", t0);
-    print_tables(&report);
-    write_outputs(&world, &s0, &report, &names, out)?;
-    progress(&format!("report written to {}", out.display()), t0);
-    Ok(Outcome::Success)
+    let base = common.base(case, dyn_data, point, OpNoise::OFF)?;
+    let world = base.world(contingency.to_vec())?;
+    let mut w = world.worker()?;
+    let s0 = world.initial_state(&mut w)?;
+    let report = match &s0 {
+        Some(s0) => Some(run_experiments(&world, s0, subsets, cfg, enumerate)?),
+        None => None,
+    };
+    Ok(Scenario {
+        name,
+        load_scale,
+        world,
+        s0,
+        report,
+    })
+}
+
+/// The stressed-point search: protection alone (noop) at every load scale of the grid.
+struct StressSearch {
+    /// `(load scale, what protection alone gives at the horizon)`.
+    tried: Vec<(f64, String)>,
+    /// The smallest load scale at which protection alone does not save the system.
+    found: Option<f64>,
+}
+
+impl StressSearch {
+    fn summary(&self) -> String {
+        match self.found {
+            Some(l) => format!(
+                "Stressed point: load scale {l:.2}, the smallest on the 0.01 grid in [1.00, 1.30] \
+                 at which protection alone (noop) does not save the system at the horizon."
+            ),
+            None => "No load scale on the 0.01 grid in [1.00, 1.30] leaves the system unsaved \
+                     under protection alone: no stressed point."
+                .into(),
+        }
+    }
+}
+
+/// Walks the load-scale grid upward until protection alone (noop, with the same relays,
+/// horizon and value) leaves the system not saved at the horizon. A load scale without a
+/// power-flow solution is recorded and passed over.
+fn stress_search(
+    common: &Common,
+    case: &Case,
+    dyn_data: &DynamicData,
+    contingency: &[EventSpec],
+) -> anyhow::Result<StressSearch> {
+    let mut search = StressSearch {
+        tried: Vec::new(),
+        found: None,
+    };
+    for k in STRESS_GRID {
+        let load_scale = f64::from(k) / 100.0;
+        let point = OperatingPoint {
+            load_scale,
+            op_sample: None,
+        };
+        let mut base = match common.base(case, dyn_data, point, OpNoise::OFF) {
+            Ok(b) => b,
+            Err(e) => {
+                search
+                    .tried
+                    .push((load_scale, format!("no operating point ({e:#})")));
+                continue;
+            }
+        };
+        base.policies = vec![Box::new(ras_policies::Noop)];
+        let world = base.world(contingency.to_vec())?;
+        let mut w = world.worker()?;
+        let Some(s0) = world.initial_state(&mut w)? else {
+            search
+                .tried
+                .push((load_scale, "band holds: no dispatch needed".into()));
+            continue;
+        };
+        let r = rollout(&world, &mut w, &s0, 0, None)?;
+        let end = r.stages.last().map_or(&s0.outcome, |x| &x.outcome);
+        let saved = end.band_ok && !end.collapsed && end.served_mva > 0.0;
+        search.tried.push((
+            load_scale,
+            format!(
+                "band broken at {:.1} s; at the horizon ({:.1} s) {} with {:.0} MVA served",
+                s0.outcome.t,
+                end.t,
+                if saved {
+                    "saved"
+                } else if end.collapsed {
+                    "collapsed"
+                } else {
+                    "not saved"
+                },
+                policy_switch::counted_load_mva(end)
+            ),
+        ));
+        if !saved {
+            search.found = Some(load_scale);
+            break;
+        }
+    }
+    Ok(search)
 }
 
 fn print_tables(r: &Report) {
@@ -202,7 +313,7 @@ fn print_tables(r: &Report) {
     }
     println!("\nTable 2 — full enumeration (* = the switching path)");
     for s in &r.enumeration {
-        let mark = if s.sequence.starts_with(&r.chosen_path) && !r.chosen_path.is_empty() {
+        let mark = if s.acted == r.chosen_path && !r.chosen_path.is_empty() {
             "*"
         } else {
             " "
@@ -210,10 +321,15 @@ fn print_tables(r: &Report) {
         let cells: Vec<String> = s
             .stages
             .iter()
-            .map(
-                |st| match (st.status, st.operational_load_mva, st.saved, st.reward) {
-                    ("ran", Some(l), Some(b), Some(rw)) => format!(
-                        "{}: L={:.0} B={} R={:.3} lost b/g/l/ln={}/{}/{}/{}",
+            .map(|st| {
+                let star = match st.status {
+                    "not_needed" => "**",
+                    "unavailable" => "*",
+                    _ => "",
+                };
+                match (st.operational_load_mva, st.saved, st.reward) {
+                    (Some(l), Some(b), Some(rw)) => format!(
+                        "{}{star}: L={:.0} B={} R={:.3} lost b/g/l/ln={}/{}/{}/{}",
                         st.policy,
                         l,
                         if b { "YES" } else { "NO" },
@@ -223,11 +339,9 @@ fn print_tables(r: &Report) {
                         st.full_loads_lost.unwrap_or(0),
                         st.lines_lost.unwrap_or(0)
                     ),
-                    ("not_needed", ..) => format!("{}**", st.policy),
-                    ("ended", ..) => "-".to_string(),
-                    _ => format!("{}*", st.policy),
-                },
-            )
+                    _ => "-".to_string(),
+                }
+            })
             .collect();
         println!("{mark} V={:.3}  {}", s.value, cells.join(" | "));
     }
@@ -235,8 +349,12 @@ fn print_tables(r: &Report) {
         "\nTheorem 1 (V_PS ≥ max single-policy V): {}; switching path is {}the best enumerated sequence (best V = {:.3}).",
         if r.theorem1_holds { "holds" } else { "VIOLATED" },
         if r.chosen_is_best { "" } else { "not " },
-        r.best_enumerated_value
+        fmt_opt(r.best_enumerated_value)
     );
+}
+
+fn fmt_opt(v: Option<f64>) -> String {
+    v.map_or("-".into(), |v| format!("{v:.3}"))
 }
 
 #[derive(serde::Serialize)]
@@ -246,32 +364,158 @@ struct ResultsJson<'a> {
     decisions: Vec<&'a policy_switch::DecisionRecord>,
 }
 
-fn write_outputs(
-    world: &World,
-    s0: &policy_switch::MdpState,
-    report: &Report,
-    names: &[String],
+impl<'a> ResultsJson<'a> {
+    fn of(report: &'a Report) -> Self {
+        let n = report
+            .experiments
+            .iter()
+            .map(|e| e.policies.len())
+            .max()
+            .unwrap_or(0);
+        let whole = report.experiments.iter().find(|e| e.policies.len() == n);
+        ResultsJson {
+            report,
+            decisions: whole
+                .map(|e| e.run.decisions.iter().collect())
+                .unwrap_or_default(),
+        }
+    }
+}
+
+#[derive(serde::Serialize)]
+struct ScenarioJson<'a> {
+    name: &'a str,
+    load_scale: f64,
+    /// `None`: the band holds after the contingency, nothing needed.
+    #[serde(flatten)]
+    results: Option<ResultsJson<'a>>,
+}
+
+#[derive(serde::Serialize)]
+struct ReproductionJson<'a> {
+    /// The nominal point, with the keys of earlier versions.
+    #[serde(flatten)]
+    nominal: Option<ResultsJson<'a>>,
+    scenarios: Vec<ScenarioJson<'a>>,
+    stress_search: StressJson<'a>,
+}
+
+#[derive(serde::Serialize)]
+struct StressJson<'a> {
+    criterion: &'static str,
+    found: Option<f64>,
+    tried: Vec<serde_json::Value>,
+    #[serde(skip)]
+    _s: std::marker::PhantomData<&'a ()>,
+}
+
+const STRESS_CRITERION: &str = "the smallest load scale on a 0.01 grid in [1.00, 1.30] at which \
+    the paper's N-2 under protection alone (noop) is not saved at the horizon (first dispatch + \
+    stages × dispatch interval); load scales without a power-flow solution are passed over";
+
+fn write_reproduction(
+    scenarios: &[Scenario],
+    search: &StressSearch,
     out: &Path,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let whole = report
-        .experiments
-        .iter()
-        .find(|e| e.policies.len() == names.len());
-    let json = ResultsJson {
-        report,
-        decisions: whole
-            .map(|e| e.run.decisions.iter().collect())
-            .unwrap_or_default(),
+    let json = ReproductionJson {
+        nominal: scenarios
+            .first()
+            .and_then(|s| s.report.as_ref())
+            .map(ResultsJson::of),
+        scenarios: scenarios
+            .iter()
+            .map(|s| ScenarioJson {
+                name: s.name,
+                load_scale: s.load_scale,
+                results: s.report.as_ref().map(ResultsJson::of),
+            })
+            .collect(),
+        stress_search: StressJson {
+            criterion: STRESS_CRITERION,
+            found: search.found,
+            tried: search
+                .tried
+                .iter()
+                .map(|(l, what)| serde_json::json!({"load_scale": l, "noop": what}))
+                .collect(),
+            _s: std::marker::PhantomData,
+        },
     };
-    let text = serde_json::to_string_pretty(&json)?;
-    std::fs::write(out.join("results.json"), text + "\n")?;
+    std::fs::write(
+        out.join("results.json"),
+        serde_json::to_string_pretty(&json)? + "\n",
+    )?;
+    let mut md = String::from("# gridswitch reproduction report\n\n");
+    md.push_str(
+        "The paper's N-2 (branches 19–20 and 2–25 opened at 1 s) on the embedded IEEE 39 data, \
+         at two operating points. Every experiment and every enumerated sequence runs to the \
+         horizon: where the band holds at a dispatch time no RAS acts (`**`, recorded `none`) \
+         but the stage is still simulated under protection.\n\n",
+    );
+    for sc in scenarios {
+        md.push_str(&format!(
+            "## {} operating point (load scale {:.2})\n\n",
+            capitalised(sc.name),
+            sc.load_scale
+        ));
+        if sc.name == "stressed" {
+            md.push_str(&format!("Criterion: {STRESS_CRITERION}.\n\n"));
+            md.push_str(&stress_table(search));
+        }
+        match (&sc.report, &sc.s0) {
+            (Some(r), Some(s0)) => {
+                let prefix = if sc.name == "nominal" { "" } else { "stressed_" };
+                md.push_str(&write_scenario(&sc.world, s0, r, out, prefix)?);
+            }
+            _ => md.push_str(
+                "The band 0.9–1.12 pu holds after the contingency: no remedial action is needed.\n\n",
+            ),
+        }
+    }
+    if search.found.is_none() {
+        md.push_str("## Stressed operating point\n\n");
+        md.push_str(&format!("Criterion: {STRESS_CRITERION}.\n\n"));
+        md.push_str(&stress_table(search));
+        md.push_str(&format!("{}\n", search.summary()));
+    }
+    std::fs::write(out.join("report.md"), md)?;
+    Ok(())
+}
+
+fn capitalised(s: &str) -> String {
+    let mut c = s.chars();
+    c.next()
+        .map(|f| f.to_uppercase().chain(c).collect())
+        .unwrap_or_default()
+}
+
+fn stress_table(search: &StressSearch) -> String {
+    let mut s = String::from("| Load scale | Protection alone (noop) |\n|---|---|\n");
+    for (l, what) in &search.tried {
+        s.push_str(&format!("| {l:.2} | {what} |\n"));
+    }
+    s.push('\n');
+    s
+}
+
+/// Writes the plots of one operating point (file names start with `prefix`) and returns
+/// its Markdown section: Tables 1 and 2 and the plots.
+fn write_scenario(
+    world: &World,
+    s0: &MdpState,
+    report: &Report,
+    out: &Path,
+    prefix: &str,
+) -> anyhow::Result<String> {
+    let names: Vec<String> = world.policies().iter().map(|p| p.name()).collect();
     let mut md = markdown(report);
     for (k, e) in report.experiments.iter().enumerate() {
-        let path: Vec<usize> = e
+        let path: Vec<Option<usize>> = e
             .path
             .iter()
-            .filter_map(|p| names.iter().position(|n| n == p))
+            .map(|p| names.iter().position(|n| n == p))
             .collect();
         let points = replay(world, s0, &path)?;
         let mut traj = Trajectory::new(vec!["V_min".into(), "V_max".into(), "served_MVA".into()]);
@@ -284,7 +528,7 @@ fn write_outputs(
             e.policies.join(", "),
             e.path.join(" → ")
         );
-        let file = format!("experiment{}.png", k + 1);
+        let file = format!("{prefix}experiment{}.png", k + 1);
         save(
             &out.join(&file),
             &TrajectoryFigure {
@@ -306,6 +550,10 @@ fn write_outputs(
         )?;
         md.push_str(&format!("\n![{title}]({file})\n"));
     }
+    let whole = report
+        .experiments
+        .iter()
+        .find(|e| e.policies.len() == names.len());
     if let Some(e) = whole {
         let mut traj = Trajectory::new(names.iter().map(|n| format!("V̂ {n}")).collect());
         for d in &e.run.decisions {
@@ -313,28 +561,29 @@ fn write_outputs(
             traj.push(d.t, &row);
         }
         if traj.len() > 0 {
+            let file = format!("{prefix}decisions.png");
             save(
-                &out.join("decisions.png"),
+                &out.join(&file),
                 &TrajectoryFigure {
                     traj: &traj,
                     title: "Policy-switching decisions: estimated value per policy at each dispatch time",
                     panels: vec![Panel { title: "Estimates", y_label: "V̂", prefix: "V̂" }],
                 },
             )?;
-            md.push_str("\n![decisions](decisions.png)\n");
+            md.push_str(&format!("\n![decisions]({file})\n"));
         }
     }
-    std::fs::write(out.join("report.md"), md)?;
-    Ok(())
+    md.push('\n');
+    Ok(md)
 }
 
 fn markdown(r: &Report) -> String {
-    let mut s = String::from("# gridswitch reproduction report\n\n");
+    let mut s = String::new();
     s.push_str(&format!(
         "First dispatch at t = {:.1} s (the band first broken). L_total = {:.0} MVA. Value: {:?}.\n\n",
         r.t_first_dispatch, r.l_total_mva, r.value_kind
     ));
-    s.push_str("## Table 1\n\n| Experiment | Policies | V | Operational load [MVA] | Path |\n|---|---|---|---|---|\n");
+    s.push_str("### Table 1\n\n| Experiment | Policies | V | Operational load [MVA] | Path |\n|---|---|---|---|---|\n");
     for (k, e) in r.experiments.iter().enumerate() {
         s.push_str(&format!(
             "| {} | {} | {:.3} | {:.0} | {} |\n",
@@ -345,9 +594,9 @@ fn markdown(r: &Report) -> String {
             e.path.join(" → ")
         ));
     }
-    s.push_str("\n## Table 2: full enumeration\n\n| Sequence | Stage | Policy | L [MVA] | Saved | Reward | Buses lost | Gens lost | Full loads lost | Lines lost |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("\n### Table 2: full enumeration\n\n| Sequence | Stage | Policy | L [MVA] | Saved | Reward | Buses lost | Gens lost | Full loads lost | Lines lost |\n|---|---|---|---|---|---|---|---|---|---|\n");
     for e in &r.enumeration {
-        let chosen = !r.chosen_path.is_empty() && e.sequence.starts_with(&r.chosen_path);
+        let chosen = !r.chosen_path.is_empty() && e.acted == r.chosen_path;
         for (k, st) in e.stages.iter().enumerate() {
             let seq = if k == 0 {
                 format!(
@@ -381,11 +630,11 @@ fn markdown(r: &Report) -> String {
         }
     }
     s.push_str(
-        "\n`**` not needed (band holds), `*` no action available (no further islanding level), (ended) the system had already blacked out or collapsed.\n\n",
+        "\n`**` not needed: the band held at the dispatch time, no RAS acted and the stage ran under protection alone; `*` no action available (no further islanding level), the stage ran under protection alone; (ended) the system had already blacked out or collapsed.\n\n",
     );
     s.push_str(&format!(
         "Theorem 1 (experiment over the whole set ≥ every single-policy experiment): **{}**. \
-         The switching path {} is {}one of the best enumerated sequences (best V = {:.3}).\n",
+         The switching path {} is {}one of the best enumerated sequences (best V = {}).\n",
         if r.theorem1_holds {
             "holds"
         } else {
@@ -393,7 +642,7 @@ fn markdown(r: &Report) -> String {
         },
         r.chosen_path.join(" → "),
         if r.chosen_is_best { "" } else { "not " },
-        r.best_enumerated_value
+        fmt_opt(r.best_enumerated_value)
     ));
     s
 }

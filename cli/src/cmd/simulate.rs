@@ -4,19 +4,21 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions, LoadModel};
+use grid_model::dynamics::build::{BuiltModel, DynamicOptions, LoadModel};
 use grid_model::dynamics::event::EventSpec;
-use grid_model::dynamics::initial_pf::solve_initial;
 use grid_model::dynamics::sim::{SimError, SimOptions, Simulation};
 use grid_model::dynamics::trajectory::Trajectory;
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::read_case;
-use grid_model::powerflow::PfOptions;
+
 use grid_model::Case;
 use serde::{Deserialize, Serialize};
 
+use policy_switch::OperatingPoint;
+
 use super::Outcome;
 use crate::args::SimulateArgs;
+use crate::engine::{model_at, OpNoise};
 
 /// A scenario file: events and optional run settings.
 #[derive(Debug, Default, Deserialize)]
@@ -49,10 +51,12 @@ struct Summary {
     build_seconds: f64,
 }
 
-/// Loads a case, its dynamic data and power flow, and builds the initialised model.
+/// Loads a case and its dynamic data, moves it to load scale `load_scale`, solves the
+/// initial power flow and builds the initialised model.
 pub fn load_model(
     case_path: &Path,
     dyr_path: &Path,
+    load_scale: f64,
     opts: &DynamicOptions,
 ) -> anyhow::Result<(Case, BuiltModel)> {
     let case = read_case(case_path)
@@ -62,18 +66,15 @@ pub fn load_model(
     for w in case.warnings.iter().chain(&dyn_data.warnings) {
         eprintln!("warning: {w}");
     }
-    // The stored solution's convention: Q limits enforced only if that is closer to it.
-    let init = solve_initial(&case, &PfOptions::default())
-        .with_context(|| format!("power flow of {}", case_path.display()))?;
-    if init.q_limited {
-        eprintln!("note: power flow with generator Q limits (closer to the stored solution)");
+    if !(load_scale.is_finite() && load_scale > 0.0) {
+        bail!("--load-scale must be a finite factor > 0");
     }
-    let pf = init.solution;
-    let built = build(&case, &dyn_data, &pf, opts).context("building the dynamic model")?;
-    for w in &built.warnings {
-        eprintln!("warning: {w}");
-    }
-    Ok((case, built))
+    let point = OperatingPoint {
+        load_scale,
+        op_sample: None,
+    };
+    model_at(&case, &dyn_data, point, OpNoise::OFF, opts)
+        .with_context(|| format!("initialising {}", case_path.display()))
 }
 
 /// Parses a step given as seconds (`0.008333`) or as a fraction (`1/120`).
@@ -128,7 +129,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
             .map_or(LoadModel::ConstantImpedance, LoadModel::Conl),
         ..Default::default()
     };
-    let (case, built) = load_model(&args.case, &args.dyr, &opts)?;
+    let (case, built) = load_model(&args.case, &args.dyr, args.load_scale, &opts)?;
     let mut sim_opts = SimOptions {
         h: step,
         ..Default::default()

@@ -2,7 +2,6 @@
 //! random N-2), one JSON line per contingency, with shards, resume and a progress bar.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -12,51 +11,13 @@ use grid_model::io::dyr::read_dyr;
 use grid_model::io::read_case;
 use indicatif::{ProgressBar, ProgressStyle};
 use policy_switch::{
-    contingency_list, pending, run_sweep, ContingencySet, JsonlWriter, OutcomeType, Shard,
-    SweepConfig, SweepRecord, SwitchConfig,
+    at_points, contingency_list, pending, run_sweep, ContingencySet, JsonlWriter, OperatingPoint,
+    OutcomeType, Shard, SweepConfig, SweepRecord, SwitchConfig,
 };
 
-use super::reproduce::{build_base, progress};
 use super::Outcome;
-use crate::args::EngineArgs;
-
-/// Arguments of `gridswitch sweep`.
-#[derive(Debug, clap::Args)]
-pub struct SweepArgs {
-    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
-    pub case: PathBuf,
-    /// Dynamic data (PSS/E `.dyr`).
-    #[arg(long)]
-    pub dyr: PathBuf,
-    /// Contingency list: `all-n2`, `all-n1` or `random:N` (N-2 pairs drawn from --seed).
-    #[arg(long, default_value = "all-n2")]
-    pub contingencies: String,
-    /// Policy set, e.g. `I,LS`.
-    #[arg(long, default_value = "I,LS")]
-    pub policies: String,
-    /// Decision horizon after the first dispatch, s: ⌈T / dispatch⌉ stages (overrides
-    /// --stages).
-    #[arg(long)]
-    pub horizon: Option<f64>,
-    /// Threads across contingencies (default: every core).
-    #[arg(long)]
-    pub jobs: Option<usize>,
-    /// Run only shard `i/k` (0 ≤ i < k): the contingencies at positions ≡ i mod k.
-    #[arg(long)]
-    pub shard: Option<String>,
-    /// Time of the branch trips, s.
-    #[arg(long, default_value_t = 1.0)]
-    pub t_trip: f64,
-    /// Results file (JSON Lines, one contingency a line).
-    #[arg(long)]
-    pub out: PathBuf,
-    /// Continue the results file: skip the contingencies it already holds.
-    #[arg(long)]
-    pub resume: bool,
-    /// Engine settings.
-    #[command(flatten)]
-    pub engine: EngineArgs,
-}
+use crate::args::SweepArgs;
+use crate::engine::{load_scales, progress, Common, OpNoise};
 
 /// Runs `gridswitch sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
@@ -78,7 +39,8 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
     let case = read_case(&args.case).with_context(|| format!("reading {}", args.case.display()))?;
     let dyn_data =
         read_dyr(&args.dyr, &case).with_context(|| format!("reading {}", args.dyr.display()))?;
-    let list = contingency_list(&case, set, args.engine.seed)?;
+    let points = operating_points(args)?;
+    let list = at_points(&contingency_list(&case, set, args.engine.seed)?, &points);
     let (writer, done) = JsonlWriter::open(&args.out, args.resume)?;
     if let Some(r) = done.iter().find(|r| r.budget != args.engine.budget) {
         bail!(
@@ -90,12 +52,17 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
         );
     }
     let todo = pending(&list, shard, &done)?;
-    let mut base = build_base(&case, dyn_data, &args.policies, &args.engine, t0)?;
-    base.config.stages = stages;
+    let common = Common::new(&case, &args.policies, &args.engine, t0)?.with_stages(stages);
+    let noise = OpNoise {
+        sigma: args.op_noise,
+        seed: args.engine.seed,
+    };
+    let bases = common.bases(&case, &dyn_data, &points, noise, t0);
     progress(
         &format!(
-            "{} contingencies, shard {}/{}: {} to run ({} already in {}), {} stages, {jobs} threads",
+            "{} tasks ({} operating points), shard {}/{}: {} to run ({} already in {}), {} stages, {jobs} threads",
             list.len(),
+            points.len(),
             shard.index,
             shard.count,
             todo.len(),
@@ -115,7 +82,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
         jobs,
     };
     let meter = Meter::new(todo.len());
-    run_sweep(&base, &list, &todo, &cfg, |rec| {
+    run_sweep(&bases, &list, &todo, &cfg, |rec| {
         writer.write(&rec)?;
         meter.tick(&rec);
         Ok(())
@@ -130,6 +97,31 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
         t0,
     );
     Ok(Outcome::Success)
+}
+
+/// Every load scale, each with its Monte-Carlo samples when operating-point noise is on.
+fn operating_points(args: &SweepArgs) -> anyhow::Result<Vec<OperatingPoint>> {
+    let (sigma, n) = (args.op_noise, args.op_samples);
+    if !(sigma.is_finite() && sigma >= 0.0) {
+        bail!("--op-noise must be a finite σ ≥ 0");
+    }
+    if (sigma > 0.0) != (n > 0) {
+        bail!("--op-noise σ > 0 and --op-samples N ≥ 1 go together");
+    }
+    let samples: Vec<Option<usize>> = if n > 0 {
+        (0..n).map(Some).collect()
+    } else {
+        vec![None]
+    };
+    Ok(load_scales(&args.engine.load_scale)?
+        .into_iter()
+        .flat_map(|load_scale| {
+            samples.iter().map(move |&op_sample| OperatingPoint {
+                load_scale,
+                op_sample,
+            })
+        })
+        .collect())
 }
 
 fn stages(args: &SweepArgs) -> anyhow::Result<usize> {
@@ -154,7 +146,7 @@ struct Meter {
     bar: Option<ProgressBar>,
     total: usize,
     done: AtomicUsize,
-    counts: Mutex<[usize; 5]>,
+    counts: Mutex<[usize; 6]>,
     start: Instant,
     last_line: Mutex<Instant>,
 }
@@ -175,7 +167,7 @@ impl Meter {
             bar,
             total,
             done: AtomicUsize::new(0),
-            counts: Mutex::new([0; 5]),
+            counts: Mutex::new([0; 6]),
             start: Instant::now(),
             last_line: Mutex::new(Instant::now()),
         }
@@ -188,6 +180,7 @@ impl Meter {
             OutcomeType::NotSaved => 2,
             OutcomeType::Collapsed => 3,
             OutcomeType::NumericalFailure => 4,
+            OutcomeType::PowerFlowFailed => 5,
         };
         if let Ok(mut c) = self.counts.lock() {
             c[k] += 1;
@@ -217,8 +210,8 @@ impl Meter {
     fn summary(&self) -> String {
         let c = self.counts.lock().map(|c| *c).unwrap_or_default();
         format!(
-            "stable {} saved {} not_saved {} collapsed {} failed {}",
-            c[0], c[1], c[2], c[3], c[4]
+            "stable {} saved {} not_saved {} collapsed {} failed {} no_power_flow {}",
+            c[0], c[1], c[2], c[3], c[4], c[5]
         )
     }
 

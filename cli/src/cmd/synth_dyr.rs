@@ -2,23 +2,13 @@
 //! for every in-service generator of a static case (rules: docs/models/synth-dyr.md).
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
 
 use anyhow::Context;
 use grid_model::io::read_case;
 use grid_model::synth::{read_genfuel, synthesize};
 
 use super::Outcome;
-
-/// Arguments of `gridswitch synth-dyr`.
-#[derive(Debug, clap::Args)]
-pub struct SynthDyrArgs {
-    /// Case file (MATPOWER `.m`, whose `mpc.genfuel` is used when present, or PSS/E `.raw`).
-    pub case: PathBuf,
-    /// Output DYR file.
-    #[arg(long)]
-    pub out: PathBuf,
-}
+use crate::args::SynthDyrArgs;
 
 /// Runs the subcommand.
 pub fn run(args: &SynthDyrArgs) -> anyhow::Result<Outcome> {
