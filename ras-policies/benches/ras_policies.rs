@@ -1,5 +1,6 @@
 //! Criterion benches: the offline islanding computation (case39, case2383wp) and the cost of
-//! one policy decision on a running IEEE 39 simulation.
+//! one policy decision on a running IEEE 39 simulation (initial state: LSV finds no low bus,
+//! GR no over-frequency island, so both measure the full scan).
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -12,8 +13,8 @@ use grid_model::io::psse_raw::read_raw;
 use grid_model::io::read_case;
 use grid_model::powerflow::{solve_ac, PfOptions};
 use ras_policies::{
-    Islanding, IslandingLevels, IslandingOptions, LoadShedding, Noop, Policy, PolicyInput,
-    PolicyMemory,
+    GeneratorRejection, Islanding, IslandingLevels, IslandingOptions, LoadShedding,
+    LocatedLoadShedding, Noop, Policy, PolicyInput, PolicyMemory,
 };
 
 fn repo() -> PathBuf {
@@ -46,6 +47,8 @@ fn policies(c: &mut Criterion) {
     let list: Vec<Box<dyn Policy>> = vec![
         Box::new(Noop),
         Box::new(LoadShedding::default()),
+        Box::new(LocatedLoadShedding::default()),
+        Box::new(GeneratorRejection::default()),
         Box::new(Islanding::new(levels)),
     ];
     let input = PolicyInput {

@@ -29,7 +29,10 @@ pub enum PolicyError {
 #[non_exhaustive]
 pub enum RegistryError {
     /// A name that is not a known policy.
-    #[error("unknown policy `{0}` (known: noop, LS, LS(R) with 0 < R < 1, I)")]
+    #[error(
+        "unknown policy `{0}` (known: noop, LS, LS(R), LSV, LSV(R) with 0 < R < 1, GR, I, \
+         I1, I2, … and library)"
+    )]
     Unknown(String),
     /// A parameter that does not parse or is out of range.
     #[error("policy `{name}`: {message}")]
@@ -45,9 +48,26 @@ pub enum RegistryError {
     /// An empty list or an empty item.
     #[error("empty policy name in `{0}`")]
     Empty(String),
-    /// `I` was asked for but no islanding levels were given.
-    #[error("policy `I` needs islanding levels (compute them or load a cut-set file)")]
+    /// `I`, `I<k>` or `library` was asked for but no islanding levels were given.
+    #[error(
+        "policies `I`, `I<k>` and `library` need islanding levels (compute them or load a \
+         cut-set file)"
+    )]
     NoIslandingLevels,
+    /// `I<k>` beyond the last islanding level.
+    #[error("policy `{name}`: the islanding levels have only {levels} level(s)")]
+    NoSuchLevel {
+        /// The name, `I<k>`.
+        name: String,
+        /// Number of levels available.
+        levels: usize,
+    },
+    /// A name listed besides `library` that `library` already holds.
+    #[error("policy `{0}` is listed twice: `library` already holds it")]
+    InLibrary(String),
+    /// `library` given to [`PolicySpec::build`](crate::PolicySpec::build) unexpanded.
+    #[error("`library` is a set of policies: expand it with `expand_policy_list` first")]
+    NotExpanded,
 }
 
 /// Errors while computing, loading or validating islanding levels.

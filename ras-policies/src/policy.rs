@@ -1,4 +1,5 @@
-//! The [`Policy`] trait and the base policies: [`Noop`], [`LoadShedding`], [`Islanding`].
+//! The [`Policy`] trait and the base policies: [`Noop`], [`LoadShedding`], [`Islanding`]
+//! (next level) and [`IslandingTo`] (straight to level k).
 
 use std::fmt;
 use std::sync::Arc;
@@ -142,7 +143,11 @@ pub(crate) fn ls_name(ratio: f64) -> String {
 }
 
 /// Checks that the simulation's status has one entry per case load, bus and branch.
-fn check_shapes(policy: &str, case: &Case, st: &NetworkStatus) -> Result<(), PolicyError> {
+pub(crate) fn check_shapes(
+    policy: &str,
+    case: &Case,
+    st: &NetworkStatus,
+) -> Result<(), PolicyError> {
     if st.load_scale.len() != case.loads.len()
         || st.bus_live.len() != case.buses.len()
         || st.branch_on.len() != case.branches.len()
@@ -177,7 +182,7 @@ pub fn load_is_operating(case: &Case, status: &NetworkStatus, k: usize) -> bool 
 }
 
 /// Nominal apparent demand of case load `k` at 1 pu voltage and scale 1, MVA.
-fn nominal_mva(case: &Case, k: usize) -> f64 {
+pub(crate) fn nominal_mva(case: &Case, k: usize) -> f64 {
     let l = &case.loads[k];
     l.p_at(1.0).hypot(l.q_at(1.0)) * case.base_mva
 }
@@ -252,25 +257,90 @@ impl Policy for Islanding {
         }
         let st = input.sim.dae().status();
         check_shapes("I", input.case, st)?;
-        let mut actions = Vec::new();
-        for lv in &self.levels.levels[..=level] {
-            for &k in &lv.cut_branches {
-                match st.branch_on.get(k) {
-                    Some(true) => actions.push(ActionKind::Branch {
-                        branch: k,
-                        in_service: false,
-                    }),
-                    Some(false) => {}
-                    None => {
-                        return Err(PolicyError::CaseMismatch {
-                            policy: "I".into(),
-                            message: format!("cut branch index {k} is not in the simulation"),
-                        })
-                    }
+        let actions = open_levels("I", &self.levels, level + 1, st)?;
+        memory.islanding_level = level + 1;
+        Ok(Decision::Act(actions))
+    }
+
+    fn clone_box(&self) -> Box<dyn Policy> {
+        Box::new(self.clone())
+    }
+}
+
+/// `Branch` opening actions for every still-in-service branch of the cut sets of levels
+/// `1..=upto`; a cut branch the simulation does not have is a [`PolicyError::CaseMismatch`].
+fn open_levels(
+    policy: &str,
+    levels: &IslandingLevels,
+    upto: usize,
+    st: &NetworkStatus,
+) -> Result<Vec<ActionKind>, PolicyError> {
+    let mut actions = Vec::new();
+    for lv in &levels.levels[..upto.min(levels.levels.len())] {
+        for &k in &lv.cut_branches {
+            match st.branch_on.get(k) {
+                Some(true) => actions.push(ActionKind::Branch {
+                    branch: k,
+                    in_service: false,
+                }),
+                Some(false) => {}
+                None => {
+                    return Err(PolicyError::CaseMismatch {
+                        policy: policy.into(),
+                        message: format!("cut branch index {k} is not in the simulation"),
+                    })
                 }
             }
         }
-        memory.islanding_level = level + 1;
+    }
+    Ok(actions)
+}
+
+/// Islanding straight to level k (`I1`, `I2`, …): opens every still-in-service branch of the
+/// cut sets of levels 1..=k and sets the memory's level to k. [`Decision::Unavailable`] once
+/// the memory's level is k or more (the islands are already that fine or finer).
+#[derive(Debug, Clone)]
+pub struct IslandingTo {
+    levels: Arc<IslandingLevels>,
+    level: usize,
+}
+
+impl IslandingTo {
+    /// Islanding to `level` (1-based); errors unless 1 ≤ level ≤ the number of levels.
+    pub fn new(levels: Arc<IslandingLevels>, level: usize) -> Result<Self, PolicyError> {
+        let n = levels.levels.len();
+        if level == 0 || level > n {
+            return Err(PolicyError::InvalidParameter {
+                policy: format!("I{level}"),
+                message: format!("level {level} does not exist: the case has {n} level(s)"),
+            });
+        }
+        Ok(IslandingTo { levels, level })
+    }
+
+    /// The target level k (1-based).
+    pub fn level(&self) -> usize {
+        self.level
+    }
+}
+
+impl Policy for IslandingTo {
+    fn name(&self) -> String {
+        format!("I{}", self.level)
+    }
+
+    fn decide(
+        &self,
+        input: &PolicyInput<'_>,
+        memory: &mut PolicyMemory,
+    ) -> Result<Decision, PolicyError> {
+        if memory.islanding_level >= self.level {
+            return Ok(Decision::Unavailable);
+        }
+        let st = input.sim.dae().status();
+        check_shapes(&self.name(), input.case, st)?;
+        let actions = open_levels(&self.name(), &self.levels, self.level, st)?;
+        memory.islanding_level = self.level;
         Ok(Decision::Act(actions))
     }
 
