@@ -17,6 +17,10 @@
 //! let specs = parse_policy_list("I,LS(0.2)").unwrap();
 //! assert_eq!(specs[1], PolicySpec::LoadShedding { ratio: 0.2 });
 //! assert_eq!(specs[1].name(), "LS(0.2)");
+//! // `library` is expanded once the number of islanding levels is known.
+//! let lib = parse_policy_list("library").unwrap();
+//! assert_eq!(lib, [PolicySpec::Library]);
+//! assert_eq!(ras_policies::expand_policy_list(&lib, 2).unwrap().len(), 10);
 //! ```
 #![deny(missing_docs)]
 

@@ -20,7 +20,7 @@ pub struct IslandState {
     /// Σ Pm of the in-service units minus Σ P of the operating loads at their present
     /// voltage, MW.
     pub surplus_mw: f64,
-    /// In-service units: (generator index, Pm in MW).
+    /// In-service units: (generator index, Pm in MW), by generator index.
     pub units: Vec<(usize, f64)>,
 }
 
@@ -72,13 +72,20 @@ impl GeneratorRejection {
         &self.band
     }
 
-    /// The island GR acts on and the unit it trips, if any.
+    /// The island GR acts on and the unit it trips, if any, in the simulation's state.
     pub fn choose(
         &self,
         case: &Case,
         sim: &Simulation,
     ) -> Result<Option<(IslandState, usize)>, PolicyError> {
         let states = island_states(case, sim)?;
+        Ok(self.pick(&states).map(|(s, g)| (s.clone(), g)))
+    }
+
+    /// The selection rule on measured island states: the island (largest over-frequency,
+    /// else largest over-voltage, among islands with two or more units and one with Pm > 0)
+    /// and the generator index of its unit with Pm > 0 closest to the surplus.
+    pub fn pick<'a>(&self, states: &'a [IslandState]) -> Option<(&'a IslandState, usize)> {
         let candidates = || {
             states
                 .iter()
@@ -92,9 +99,8 @@ impl GeneratorRejection {
                 .filter(|s| s.max_vm > self.band.vmax_pu)
                 .max_by(|a, b| a.max_vm.total_cmp(&b.max_vm))
         };
-        let Some(island) = over_f.or_else(over_v) else {
-            return Ok(None);
-        };
+        let island = over_f.or_else(over_v)?;
+        // `min_by` keeps the first of equals: the lowest generator index.
         let unit = island
             .units
             .iter()
@@ -103,9 +109,8 @@ impl GeneratorRejection {
                 let da = (a.1 - island.surplus_mw).abs();
                 let db = (b.1 - island.surplus_mw).abs();
                 da.total_cmp(&db)
-            })
-            .map(|&(g, _)| g);
-        Ok(unit.map(|g| (island.clone(), g)))
+            })?;
+        Some((island, unit.0))
     }
 }
 
@@ -176,6 +181,9 @@ pub fn island_states(case: &Case, sim: &Simulation) -> Result<Vec<IslandState>, 
             acc[i].load_mw += load.p_at(vm) * st.load_scale[k] * case.base_mva;
         }
     }
+    for a in &mut acc {
+        a.units.sort_by_key(|u| u.0);
+    }
     let f0 = nominal_hz(sim, case);
     let states = acc
         .into_iter()
@@ -218,5 +226,61 @@ impl Policy for GeneratorRejection {
 
     fn clone_box(&self) -> Box<dyn Policy> {
         Box::new(self.clone())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn island(island: u32, excess_hz: f64, max_vm: f64, surplus_mw: f64) -> IslandState {
+        IslandState {
+            island,
+            excess_hz,
+            max_vm,
+            surplus_mw,
+            units: vec![
+                (10 * island as usize, 100.0),
+                (10 * island as usize + 1, 300.0),
+            ],
+        }
+    }
+
+    fn pick(states: &[IslandState]) -> Option<(u32, usize)> {
+        GeneratorRejection::default()
+            .pick(states)
+            .map(|(s, g)| (s.island, g))
+    }
+
+    #[test]
+    fn over_frequency_comes_first_then_over_voltage() {
+        let hot = island(1, 0.8, 1.0, 250.0);
+        let hotter = island(2, 1.2, 1.0, 50.0);
+        let high_v = island(3, 0.0, 1.2, 0.0);
+        assert_eq!(
+            pick(&[hot.clone(), hotter.clone(), high_v.clone()]),
+            Some((2, 20))
+        );
+        assert_eq!(pick(&[hot.clone(), high_v.clone()]), Some((1, 11)));
+        assert_eq!(
+            pick(&[high_v.clone(), island(4, 0.0, 1.15, 0.0)]),
+            Some((3, 30))
+        );
+        // Within the band and below 0.5 Hz: nothing to do.
+        assert_eq!(pick(&[island(5, 0.4, 1.1, 500.0)]), None);
+    }
+
+    #[test]
+    fn unit_closest_to_the_surplus_never_the_last_nor_a_condenser() {
+        // Surplus 190 MW: 100 MW (90 off) beats 300 MW (110 off); surplus ≤ 0: smallest.
+        assert_eq!(pick(&[island(1, 1.0, 1.0, 190.0)]), Some((1, 10)));
+        assert_eq!(pick(&[island(1, 1.0, 1.0, 210.0)]), Some((1, 11)));
+        assert_eq!(pick(&[island(1, 1.0, 1.0, -50.0)]), Some((1, 10)));
+        let mut alone = island(1, 2.0, 1.3, 500.0);
+        alone.units.truncate(1);
+        assert_eq!(pick(&[alone]), None);
+        let mut condenser = island(1, 1.0, 1.0, 0.0);
+        condenser.units[0].1 = 0.0;
+        assert_eq!(pick(&[condenser]), Some((1, 11)));
     }
 }
