@@ -323,3 +323,36 @@ fn levels_beyond_the_last_are_rejected() {
     assert!(IslandingTo::new(Arc::clone(&lv), 3).is_err());
     assert!(IslandingTo::new(lv, 0).is_err());
 }
+
+/// With a narrow band (1.0–1.03 pu) the initial state has buses on both sides of it: buses
+/// above the band are never shed, even next to a low bus.
+#[test]
+fn lsv_never_sheds_above_the_band() {
+    let (case, sim) = ieee39();
+    let band = relays::settings::BandSettings {
+        vmin_pu: 1.0,
+        vmax_pu: 1.03,
+    };
+    let lsv = LocatedLoadShedding::default().with_band(band).unwrap();
+    let vm: Vec<f64> = (0..case.buses.len()).map(|b| sim.bus_vm(b)).collect();
+    let low: BTreeSet<usize> = (0..vm.len()).filter(|&b| vm[b] < 1.0).collect();
+    let high_next_to_low: BTreeSet<usize> = case
+        .branches
+        .iter()
+        .flat_map(|br| [(br.from, br.to), (br.to, br.from)])
+        .filter(|&(a, b)| low.contains(&a) && vm[b] > 1.03)
+        .map(|(_, b)| b)
+        .collect();
+    assert!(!low.is_empty() && !high_next_to_low.is_empty(), "{vm:?}");
+    let marked = lsv.shed_buses(&case, &sim).unwrap();
+    assert!(low.iter().all(|&b| marked[b]));
+    assert!(high_next_to_low.iter().all(|&b| !marked[b]));
+    let d = decide(&lsv, &case, &sim, &mut PolicyMemory::default());
+    for a in d.actions().unwrap() {
+        let ActionKind::LoadScale { load, .. } = a else {
+            panic!("{a:?}");
+        };
+        assert!(vm[case.loads[*load].bus] <= 1.03);
+    }
+    assert!(!d.actions().unwrap().is_empty());
+}
