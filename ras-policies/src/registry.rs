@@ -44,10 +44,6 @@ impl PolicySpec {
     pub fn parse(name: &str) -> Result<Self, RegistryError> {
         let s: String = name.chars().filter(|c| !c.is_whitespace()).collect();
         let lower = s.to_ascii_lowercase();
-        let bad = |message: String| RegistryError::BadParameter {
-            name: name.trim().to_string(),
-            message,
-        };
         match lower.as_str() {
             "" => Err(RegistryError::Empty(name.to_string())),
             "noop" => Ok(PolicySpec::Noop),
@@ -60,28 +56,7 @@ impl PolicySpec {
             "lsv" => Ok(PolicySpec::LocatedLoadShedding {
                 ratio: LocatedLoadShedding::DEFAULT_RATIO,
             }),
-            _ => {
-                if let Some(arg) = call_arg(&lower, "ls") {
-                    let ratio = parse_number(arg).map_err(bad)?;
-                    LoadShedding::new(ratio).map_err(|e| bad(e.to_string()))?;
-                    Ok(PolicySpec::LoadShedding { ratio })
-                } else if let Some(arg) = call_arg(&lower, "lsv") {
-                    let ratio = parse_number(arg).map_err(bad)?;
-                    LocatedLoadShedding::new(ratio).map_err(|e| bad(e.to_string()))?;
-                    Ok(PolicySpec::LocatedLoadShedding { ratio })
-                } else if let Some(digits) = level_digits(&lower) {
-                    let level = digits
-                        .parse::<usize>()
-                        .ok()
-                        .filter(|&k| k >= 1)
-                        .ok_or_else(|| {
-                            bad(format!("level `{digits}` must be a whole number ≥ 1"))
-                        })?;
-                    Ok(PolicySpec::IslandingTo { level })
-                } else {
-                    Err(RegistryError::Unknown(name.trim().to_string()))
-                }
-            }
+            _ => parse_family(&lower, name.trim()),
         }
     }
 
@@ -128,6 +103,31 @@ impl PolicySpec {
             }
             PolicySpec::Library => return Err(RegistryError::NotExpanded),
         })
+    }
+}
+
+/// A parameterised name, lower-cased: `ls(R)`, `lsv(R)` or `i<k>`; `name` as written, for
+/// messages.
+fn parse_family(lower: &str, name: &str) -> Result<PolicySpec, RegistryError> {
+    let bad = |message: String| RegistryError::BadParameter {
+        name: name.to_string(),
+        message,
+    };
+    if let Some(arg) = call_arg(lower, "ls") {
+        let ratio = parse_number(arg).map_err(bad)?;
+        LoadShedding::new(ratio).map_err(|e| bad(e.to_string()))?;
+        Ok(PolicySpec::LoadShedding { ratio })
+    } else if let Some(arg) = call_arg(lower, "lsv") {
+        let ratio = parse_number(arg).map_err(bad)?;
+        LocatedLoadShedding::new(ratio).map_err(|e| bad(e.to_string()))?;
+        Ok(PolicySpec::LocatedLoadShedding { ratio })
+    } else if let Some(digits) = level_digits(lower) {
+        let level = digits.parse::<usize>().ok().filter(|&k| k >= 1);
+        let level =
+            level.ok_or_else(|| bad(format!("level `{digits}` must be a whole number ≥ 1")))?;
+        Ok(PolicySpec::IslandingTo { level })
+    } else {
+        Err(RegistryError::Unknown(name.to_string()))
     }
 }
 
