@@ -110,6 +110,51 @@ pub const MODELS: &[Model] = &[
         }),
     ),
     plain(
+        "GENROE",
+        0,
+        14,
+        Constructor::Machine(|c, m, p| {
+            use super::models::genroe;
+            Ok(Box::new(genroe::new(genroe::params_from_cons(c)?, m, p)))
+        }),
+    ),
+    plain(
+        "GENSAE",
+        0,
+        12,
+        Constructor::Machine(|c, m, p| {
+            use super::models::gensae;
+            Ok(Box::new(gensae::new(gensae::params_from_cons(c)?, m, p)))
+        }),
+    ),
+    with_outputs(
+        "EXST1",
+        0,
+        12,
+        Constructor::Exciter(|c, m, _, p| {
+            use super::models::exst1::{Exst1, Params};
+            Ok(Box::new(Exst1::new(Params::from_cons(c)?, m, p)?))
+        }),
+    ),
+    with_outputs(
+        "ESST1A",
+        2,
+        18,
+        Constructor::Exciter(|c, m, _, p| {
+            use super::models::esst1a::{Esst1a, Params};
+            Ok(Box::new(Esst1a::new(Params::from_cons(c)?, m, p)?))
+        }),
+    ),
+    plain(
+        "GAST",
+        0,
+        9,
+        Constructor::Governor(|c, m, _, p| {
+            use super::models::gast::{Gast, Params};
+            Ok(Box::new(Gast::new(Params::from_cons(c)?, m, p)))
+        }),
+    ),
+    plain(
         "IEEET1",
         0,
         14,

@@ -7,7 +7,7 @@
 //! only when its converted parameters pass the target model's own validation; otherwise the
 //! record stays unsupported and the warning says why.
 
-use super::models::{genrou, ieeeg2, ieeet1, ieeex1, sexs, tgov1};
+use super::models::{genrou, gensal, ieeeg2, ieeet1, ieeex1, sexs, tgov1};
 use super::registry::{self, Constructor};
 use crate::case::Case;
 use crate::io::dyr::{DynamicData, DyrRecord};
@@ -73,30 +73,6 @@ pub const RULES: &[Rule] = &[
         values: 14,
         note: "rate feedback KF·s/((1+sTF1)(1+sTF2)) as KF·s/(1+s(TF1+TF2)); Switch 0",
         convert: ieeet2,
-    },
-    Rule {
-        from: "EXST1",
-        to: "SEXS",
-        values: 12,
-        note: "TC/TB lead-lag and KA/(1+sTA) kept (TB = 0: no lead-lag), EMIN/EMAX = VRMIN/VRMAX; \
-               VIMAX/VIMIN, KC and the KF/TF rate feedback dropped",
-        convert: exst1,
-    },
-    Rule {
-        from: "ESST1A",
-        to: "SEXS",
-        values: 20,
-        note: "TC/TB lead-lag and KA/(1+sTA) kept, EMIN/EMAX = VRMIN/VRMAX; TC1/TB1, VA and VI \
-               limits, KC, KF/TF and KLR/ILR dropped",
-        convert: esst1a,
-    },
-    Rule {
-        from: "GAST",
-        to: "TGOV1",
-        values: 9,
-        note: "R, valve T1, VMAX, VMIN kept, turbine T2 as T3 (T2 = 0), Dturb as Dt; \
-               the AT/KT load limit and T3 dropped",
-        convert: gast,
     },
     Rule {
         from: "IEESGO",
@@ -180,6 +156,9 @@ pub const MISSING_MACHINE: [f64; 15] = [
 /// The DYR model of [`MISSING_MACHINE`].
 pub const MISSING_MACHINE_MODEL: &str = "REGCA1";
 
+/// Prefixes of PSS/E synchronous machine model names (the generic fallback gives them the
+/// nearest synchronous model; never the converter stand-in).
+const MACHINE_PREFIXES: &[&str] = &["GEN"];
 /// Prefixes of PSS/E stabilizer model names: no fallback (the machine runs without a PSS).
 const STABILIZER_PREFIXES: &[&str] = &["PSS", "STAB", "IEEEST", "ST2CUT", "IVOST", "OSTB"];
 /// Prefixes of PSS/E exciter model names (the generic fallback gives them SEXS).
@@ -209,6 +188,18 @@ pub fn substitutes(data: &DynamicData, case: &Case) -> Substitutes {
     for r in data.records.iter().filter(|r| r.supported) {
         if let (Some(g), Some(m)) = (r.generator, registry::model(&r.model)) {
             taken[g][registry::stage(&m.ctor)] = true;
+        }
+    }
+    // A generator with a machine record of its own, supported or not, never gets the
+    // converter stand-in: no case with a machine record runs without a machine.
+    let mut machine_record = vec![false; case.generators.len()];
+    for r in &data.records {
+        let is_machine = match registry::model(&r.model) {
+            Some(m) => registry::stage(&m.ctor) == 0,
+            None => is_machine_model(&r.model),
+        };
+        if let (true, Some(g)) = (is_machine, r.generator) {
+            machine_record[g] = true;
         }
     }
     let mut out = Substitutes::default();
@@ -259,15 +250,18 @@ pub fn substitutes(data: &DynamicData, case: &Case) -> Substitutes {
             ..rec.clone()
         });
     }
-    add_missing_machines(data, case, &taken, &mut out);
+    add_missing_machines(data, case, &taken, &machine_record, &mut out);
     out
 }
 
-/// A REGCA1 record ([`MISSING_MACHINE`]) for every in-service generator without a machine.
+/// A REGCA1 record ([`MISSING_MACHINE`]) for every in-service generator without any machine
+/// record; one whose machine record could not be substituted is reported instead (the
+/// build then fails naming the generator).
 fn add_missing_machines(
     data: &DynamicData,
     case: &Case,
     taken: &[[bool; 4]],
+    machine_record: &[bool],
     out: &mut Substitutes,
 ) {
     let file = data
@@ -280,6 +274,16 @@ fn add_missing_machines(
             continue;
         }
         let bus = case.buses[gen.bus].number;
+        if machine_record[g] {
+            out.warnings.push(format!(
+                "{}: generator at bus {bus} id {} has a machine record that could not be \
+                 built or substituted: no converter stand-in (a machine record never runs \
+                 without a machine)",
+                file.display(),
+                gen.id,
+            ));
+            continue;
+        }
         out.warnings.push(format!(
             "{}: generator at bus {bus} id {} has no supported machine model: substituted by \
              {MISSING_MACHINE_MODEL} (converter, constant current commands at the power-flow \
@@ -301,6 +305,37 @@ fn add_missing_machines(
     }
 }
 
+/// Whether an unsupported record of model `name` describes a synchronous machine.
+pub fn is_machine_model(name: &str) -> bool {
+    MACHINE_PREFIXES.iter().any(|p| name.starts_with(p))
+}
+
+/// The generic substitute of an unsupported synchronous machine: GENROU from the first 14
+/// values when the record has at least 14 (the GENROU layout that GENTPF, GENQEC and the
+/// like extend), GENSAL from a 12-value record (the salient-pole layout); otherwise none.
+fn machine_fallback(values: &[f64]) -> Choice {
+    if values.len() >= 14 {
+        let note = "generic machine fallback: the first 14 CONs read as GENROU's \
+                    (T'do T''do T'qo T''qo H D Xd Xq X'd X'q X''d Xl S(1.0) S(1.2))";
+        let v = checked(values[..14].to_vec(), genrou::Params::from_cons);
+        ("GENROU", v, note)
+    } else if values.len() == 12 {
+        let note = "generic machine fallback: the 12 CONs read as GENSAL's \
+                    (T'do T''do T''qo H D Xd Xq X'd X''d Xl S(1.0) S(1.2))";
+        (
+            "GENSAL",
+            checked(values.to_vec(), gensal::Params::from_cons),
+            note,
+        )
+    } else {
+        let e = format!(
+            "{} values match neither the GENROU (≥ 14) nor the GENSAL (12) layout",
+            values.len()
+        );
+        ("GENROU", Err(e), "")
+    }
+}
+
 /// The specific rule for DYR model `name` (upper case), if any.
 pub fn rule(name: &str) -> Option<&'static Rule> {
     RULES.iter().find(|r| r.from == name)
@@ -315,7 +350,9 @@ fn choose(rec: &DyrRecord, ctx: &Context) -> Option<Choice> {
         return Some((rule.to, rule.apply(&rec.values, ctx), rule.note));
     }
     let starts = |list: &[&str]| list.iter().any(|p| rec.model.starts_with(p));
-    if starts(STABILIZER_PREFIXES) {
+    if starts(MACHINE_PREFIXES) {
+        Some(machine_fallback(&rec.values))
+    } else if starts(STABILIZER_PREFIXES) {
         None
     } else if starts(EXCITER_PREFIXES) {
         let note = "generic exciter fallback (SEXS test data 0.4, 5, 20, 1, −50, 50)";
@@ -438,31 +475,6 @@ fn ieeet2(c: &[f64], _: &Context) -> Result<Vec<f64>, String> {
     v.push(0.0);
     v.extend_from_slice(&c[10..14]);
     checked(v, ieeet1::Params::from_cons)
-}
-
-/// SEXS from a lead-lag `TC/TB` (TB = 0: none), gain KA, lag TA and limits.
-fn lead_lag_gain(tc: f64, tb: f64, ka: f64, ta: f64, emin: f64, emax: f64) -> Vec<f64> {
-    let (ratio, lag) = if tb > 0.0 { (tc / tb, tb) } else { (1.0, 1.0) };
-    vec![ratio, lag, ka, ta, emin, emax]
-}
-
-/// EXST1 CONs: TR, VIMAX, VIMIN, TC, TB, KA, TA, VRMAX, VRMIN, KC, KF, TF.
-fn exst1(c: &[f64], _: &Context) -> Result<Vec<f64>, String> {
-    let v = lead_lag_gain(c[3], c[4], c[5], c[6], c[8], c[7]);
-    checked(v, sexs::Params::from_cons)
-}
-
-/// ESST1A values: ICONs UEL, VOS, then TR, VIMAX, VIMIN, TC, TB, TC1, TB1, KA, TA, VAMAX,
-/// VAMIN, VRMAX, VRMIN, KC, KF, TF, KLR, ILR.
-fn esst1a(c: &[f64], _: &Context) -> Result<Vec<f64>, String> {
-    let v = lead_lag_gain(c[5], c[6], c[9], c[10], c[14], c[13]);
-    checked(v, sexs::Params::from_cons)
-}
-
-/// GAST CONs: R, T1, T2, T3, AT, KT, VMAX, VMIN, DTURB.
-fn gast(c: &[f64], _: &Context) -> Result<Vec<f64>, String> {
-    let v = vec![c[0], c[1], c[6], c[7], 0.0, c[2], c[8]];
-    checked(v, tgov1::Params::from_cons)
 }
 
 /// IEESGO CONs: T1, T2, T3, T4, T5, T6, K1, K2, K3, PMAX, PMIN.

@@ -1,14 +1,15 @@
 //! GENSAL: salient-pole machine with quadratic saturation on E′q (d-axis only), after
 //! OpenIPSL GENSAL (notes §2). Stator, swing equation and Norton interface are GENROU's.
-//! Equations and init are documented in `docs/models/gensal.md`.
+//! GENSAE (`gensae.rs`) runs the same rotor with the exponential curve on |ψ″| on both axes
+//! ([`SalientForm`]). Equations and init are documented in `docs/models/gensal.md`.
 // `!(a > b)` on purpose: it also rejects NaN parameters.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use num_complex::Complex64;
 
-use super::genrou::{
-    dual_jacobian, eval_fixed, expect_len, perr, positive, residual_with_outputs, stator, swing,
-    to_dq, Extra, MachineInput, QuadSat, Scalar, N_OUTPUTS,
+use super::machine_common::{
+    dual_jacobian, eval_fixed, expect_len, perr, positive, residual_with_outputs, rotor_angle,
+    rotor_notes, stator, swing, to_dq, Extra, MachineInput, MachineSat, QuadSat, Scalar, N_OUTPUTS,
 };
 use crate::dynamics::device::{
     bus_vi, bus_vr, Device, InitError, InitVars, MachineLinks, ParamError, Placement, Ports, Var,
@@ -49,6 +50,13 @@ impl Params {
 
     /// Reads `T'do T''do T''qo H D Xd Xq X'd X''d Xl S(1.0) S(1.2)` and validates them.
     pub fn from_cons(cons: &[f64]) -> Result<Params, ParamError> {
+        let p = Self::parse(cons)?;
+        QuadSat::fit(p.s10, p.s12, "S(1.0)", "S(1.2)")?;
+        Ok(p)
+    }
+
+    /// Reads the 12 CONs and checks everything but the saturation curve (GENSAE shares it).
+    pub fn parse(cons: &[f64]) -> Result<Params, ParamError> {
         expect_len(cons, Self::N_CONS)?;
         let p = Params {
             t_do_p: cons[0],
@@ -68,21 +76,22 @@ impl Params {
         Ok(p)
     }
 
-    /// Checks X″ < X′d ≤ Xd, X″ < Xq, Xl ≤ X″, T′do > T″do, T″qo > 0, H > 0.
+    /// The rules without which the equations cannot be evaluated, no stricter than PSS/E:
+    /// time constants and H > 0, `Xl ≤ X″ ≤ X′d` with `X′d > Xl`, `Xd ≥ X′d`, `Xq > X″`,
+    /// `Xd > Xl`. `T″do ≥ T′do` and `X′d = X″d` (the 4-bus EXST1/EXAC1/ESST1A benchmarks:
+    /// 999 s and 0.4 = 0.4) are accepted with a warning ([`Params::notes`]).
     pub fn validate(&self) -> Result<(), ParamError> {
+        positive("T'do", self.t_do_p)?;
         positive("T''do", self.t_do_pp)?;
         positive("T''qo", self.t_qo_pp)?;
         positive("H", self.h)?;
         positive("X''d", self.xd_pp)?;
-        if !(self.t_do_p > self.t_do_pp) {
-            return Err(perr("T'do", "must be > T''do"));
-        }
-        // Xl = X″ is legal (TAMU ACTIVSg2000 has it): only X′d − Xl and X′q − Xl divide.
+        // Xl = X″ is legal (TAMU ACTIVSg2000 has it): only X′d − Xl divides.
         if !(self.xl >= 0.0 && self.xl <= self.xd_pp) {
             return Err(perr("Xl", "must be ≥ 0 and ≤ X''d"));
         }
-        if !(self.xd_pp < self.xd_p) {
-            return Err(perr("X'd", "must be > X''d"));
+        if !(self.xd_pp <= self.xd_p && self.xd_p > self.xl) {
+            return Err(perr("X'd", "must be ≥ X''d and > Xl"));
         }
         if !(self.xd >= self.xd_p) {
             return Err(perr("Xd", "must be ≥ X'd"));
@@ -93,9 +102,27 @@ impl Params {
         if !self.d.is_finite() {
             return Err(perr("D", "must be finite"));
         }
-        QuadSat::fit(self.s10, self.s12, "S(1.0)", "S(1.2)")?;
         Ok(())
     }
+
+    /// Warnings for accepted but unusual data (`T″do ≥ T′do`, `X′d = X″d`), naming `who`.
+    pub fn notes(&self, who: &str) -> Vec<String> {
+        rotor_notes(
+            who,
+            &[("d", self.t_do_p, self.t_do_pp, self.xd_p)],
+            self.xd_pp,
+        )
+    }
+}
+
+/// Which salient-pole model the equations are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SalientForm {
+    /// GENSAL: `Se(E′q)·E′q` in the field current, no q-axis saturation.
+    Gensal,
+    /// GENSAE: `Se(|ψ″|)·ψ″d` in the field current and `−Se(|ψ″|)·γqd·ψ″q` in the q-axis
+    /// flux equation (OpenIPSL GENSAE, PSID `SalientPoleExponential`).
+    Gensae,
 }
 
 /// Local state indices.
@@ -127,7 +154,10 @@ pub struct Gensal {
     x_pp: f64,
     gd1: f64,
     gd2: f64,
-    sat: QuadSat,
+    gqd: f64,
+    sat: MachineSat,
+    form: SalientForm,
+    name: &'static str,
     ports: Ports,
     place: Placement,
     efd0: f64,
@@ -139,16 +169,39 @@ impl Gensal {
     /// Builds the machine; Ra = ZSOURCE R, X″ = DYR X″d (a differing ZSOURCE X is recorded
     /// in [`Gensal::warnings`]).
     pub fn new(params: Params, input: MachineInput, place: Placement) -> Self {
+        let sat = QuadSat::fit(params.s10, params.s12, "S(1.0)", "S(1.2)").unwrap_or_default();
+        Self::with_form(
+            "GENSAL",
+            SalientForm::Gensal,
+            params,
+            MachineSat::Quadratic(sat),
+            input,
+            place,
+        )
+    }
+
+    /// The salient-pole equations of `form` with curve `sat`, reported as model `name`.
+    pub fn with_form(
+        name: &'static str,
+        form: SalientForm,
+        params: Params,
+        sat: MachineSat,
+        input: MachineInput,
+        place: Placement,
+    ) -> Self {
         let p = params;
-        let mut warnings = Vec::new();
+        let who = format!("{name} at bus {} id {}", input.bus_number, input.id);
+        let mut warnings = p.notes(&who);
         if (input.x_source - p.xd_pp).abs() > 1e-6 {
             warnings.push(format!(
-                "GENSAL at bus {} id {}: ZSOURCE X = {} differs from X''d = {}; using X''d",
-                input.bus_number, input.id, input.x_source, p.xd_pp
+                "{who}: ZSOURCE X = {} differs from X''d = {}; using X''d",
+                input.x_source, p.xd_pp
             ));
         }
-        let sat = QuadSat::fit(p.s10, p.s12, "S(1.0)", "S(1.2)").unwrap_or_default();
         Gensal {
+            name,
+            form,
+            gqd: (p.xq - p.xl) / (p.xd - p.xl),
             gd1: (p.xd_pp - p.xl) / (p.xd_p - p.xl),
             gd2: (p.xd_p - p.xd_pp) / (p.xd_p - p.xl).powi(2),
             ra: input.r_source,
@@ -183,13 +236,20 @@ impl Gensal {
         let psidpp = eqp * self.gd1 + psikd * (1.0 - self.gd1);
         let (id, iq, inr, ini) = stator(self.ra, self.x_pp, delta, psidpp, psiqpp, vr, vi);
         let kd = eqp - psikd - id * (p.xd_p - p.xl);
-        let xadifd = eqp * (self.sat.se(eqp) + 1.0) + (id + kd * self.gd2) * (p.xd - p.xd_p);
+        let (sat_d, sat_q) = match self.form {
+            SalientForm::Gensal => (eqp * self.sat.se(eqp), T::c(0.0)),
+            SalientForm::Gensae => {
+                let se = self.sat.se((psidpp * psidpp + psiqpp * psiqpp).sqrt());
+                (se * psidpp, se * psiqpp * self.gqd)
+            }
+        };
+        let xadifd = eqp + sat_d + (id + kd * self.gd2) * (p.xd - p.xd_p);
         let te = psidpp * iq + psiqpp * id;
         out[0] = (omega - self.m.frame_speed) * self.m.omega_b();
         out[1] = swing(self.m.swing, p.h, p.d, omega, pm, te);
         out[2] = (efd - xadifd) / p.t_do_p;
         out[3] = kd / p.t_do_pp;
-        out[4] = (-psiqpp + iq * (p.xq - self.x_pp)) / p.t_qo_pp;
+        out[4] = (-psiqpp + iq * (p.xq - self.x_pp) - sat_q) / p.t_qo_pp;
         out[5] = -efd + self.efd0;
         out[6] = -pm + self.pm0;
         let k = self.m.mbase / self.m.sbase;
@@ -201,7 +261,7 @@ impl Gensal {
 
 impl Device for Gensal {
     fn model(&self) -> &'static str {
-        "GENSAL"
+        self.name
     }
     fn state_names(&self) -> &'static [&'static str] {
         &STATES
@@ -244,24 +304,40 @@ impl Device for Gensal {
         self.m.frame_speed = speed;
     }
 
-    /// Notes §2(c), after OpenIPSL GENSAL.
+    /// Notes §2(c), after OpenIPSL GENSAL and GENSAE.
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         let (vr, vi) = (vars.get(bus_vr(self.m.bus)), vars.get(bus_vi(self.m.bus)));
-        let (v, i) = self.m.terminal("GENSAL", vr, vi)?;
+        let (v, i) = self.m.terminal(self.name, vr, vi)?;
         let p = &self.p;
-        // δ = arg(V + (Ra + jXq)·I): the q-axis steady state ψ″q = (Xq − X″)·Iq.
-        let delta = (v + Complex64::new(self.ra, p.xq) * i).arg();
-        let (vdq, idq) = (to_dq(v, delta), to_dq(i, delta));
-        let (vq, id, iq) = (vdq.im, idq.re, idq.im);
-        let eqp = vq + self.ra * iq + p.xd_p * id;
+        let e_pp = v + Complex64::new(self.ra, self.x_pp) * i;
+        let (delta, se0) = match self.form {
+            // δ = arg(V + (Ra + jXq)·I): the q-axis steady state ψ″q = (Xq − X″)·Iq.
+            SalientForm::Gensal => ((v + Complex64::new(self.ra, p.xq) * i).arg(), 0.0),
+            // ψ″q·(1 + γqd·Se0) = (Xq − X″)·Iq with Se0 = Se(|E″|), as GENROU.
+            SalientForm::Gensae => {
+                let se0 = self.sat.se(e_pp.norm());
+                let d = rotor_angle(v, i, e_pp, se0 * self.gqd, self.x_pp, p.xq, self.ra);
+                (d, se0)
+            }
+        };
+        let (edq, idq) = (to_dq(e_pp, delta), to_dq(i, delta));
+        let (psidpp, id, iq) = (edq.im, idq.re, idq.im);
+        let eqp = psidpp + (p.xd_p - self.x_pp) * id;
         if !(eqp > 0.0) {
             return Err(self
                 .m
-                .init_error("GENSAL", format!("E'q0 = {eqp} is not positive")));
+                .init_error(self.name, format!("E'q0 = {eqp} is not positive")));
         }
         let psikd = eqp - (p.xd_p - p.xl) * id;
-        let psiqpp = (p.xq - self.x_pp) * iq;
-        self.efd0 = eqp * (1.0 + self.sat.se(eqp)) + (p.xd - p.xd_p) * id;
+        let psiqpp = match self.form {
+            SalientForm::Gensal => (p.xq - self.x_pp) * iq,
+            SalientForm::Gensae => edq.re,
+        };
+        let sat_d = match self.form {
+            SalientForm::Gensal => eqp * self.sat.se(eqp),
+            SalientForm::Gensae => se0 * psidpp,
+        };
+        self.efd0 = eqp + sat_d + (p.xd - p.xd_p) * id;
         self.pm0 = self.m.p0 * self.m.sbase / self.m.mbase + self.ra * i.norm_sqr();
         let x0 = self.place.x0;
         for (k, val) in [delta, 1.0, eqp, psikd, psiqpp].into_iter().enumerate() {
