@@ -530,14 +530,8 @@ mod substitution {
         let t1 = apply("IEEET2", &ieeet2).unwrap();
         assert_eq!(t1[8], 1.4);
         assert_eq!(&t1[9..], &[0.0, 3.1, 0.1, 2.3, 0.05]);
-        // EXST1 with TB = 0: no lead-lag (TA/TB = 1, TB = 1), K = KA, TE = TA, E limits = VR.
-        let exst1 = [
-            0.0, 0.2, -0.2, 1.0, 0.0, 200.0, 0.02, 5.0, -4.0, 0.05, 0.0, 1.0,
-        ];
-        assert_eq!(
-            apply("EXST1", &exst1).unwrap(),
-            [1.0, 1.0, 200.0, 0.02, -4.0, 5.0]
-        );
+        // EXST1, ESST1A and GAST are implemented (issue 15): no rule any more.
+        assert!(rule("EXST1").is_none() && rule("ESST1A").is_none() && rule("GAST").is_none());
         // IEESGO: R = 1/K1, T1 = T1 + T3, T2 lead, T3 = T4.
         let ieesgo = [0.2, 0.1, 0.3, 0.5, 5.0, 0.5, 20.0, 0.3, 0.5, 1.1, 0.0];
         assert_eq!(
@@ -561,11 +555,12 @@ mod substitution {
         let tg = apply("GGOV1", &ggov1).unwrap();
         assert!((tg[0] - 0.025).abs() < 1e-15 && (tg[2] - 1.5 * 0.8 * 2.0).abs() < 1e-12);
         // Wrong lengths and data the target rejects are reported, not applied.
-        assert!(apply("GAST", &[0.05; 8])
+        assert!(apply("IEESGO", &[0.05; 8])
             .unwrap_err()
-            .contains("expected 9 values"));
-        let bad = [0.0, 0.5, 3.0, 1.0, 1.0, 2.0, 1.0, 0.0, 0.0];
-        assert!(apply("GAST", &bad).unwrap_err().contains("R"));
+            .contains("expected 11 values"));
+        let mut bad = ieesgo;
+        bad[6] = 0.0;
+        assert!(apply("IEESGO", &bad).unwrap_err().contains("K1"));
     }
 
     /// Every ACTIVSg2000 record of a model with a rule converts into valid target data (so the
@@ -590,9 +585,10 @@ mod substitution {
         assert!(seen > 400, "{seen} records converted");
     }
 
-    /// IEEE 39 with unsupported records: EXDC2 (→ IEEEX1), GAST (→ TGOV1), GENTPJ (→ GENROU),
-    /// an unknown exciter EXAC3 (→ generic SEXS), an EXST1 next to a supported IEEET1 (not
-    /// substituted) and a generator without any machine record (→ REGCA1).
+    /// IEEE 39 with unsupported records: EXDC2 (→ IEEEX1), GENTPJ (→ GENROU), an unknown
+    /// exciter EXAC3 (→ generic SEXS), an ESST3A next to a supported IEEET1 (not substituted)
+    /// and a generator without any machine record (→ REGCA1); GAST (now implemented) runs
+    /// as itself.
     fn ieee39_text() -> String {
         let base = std::fs::read_to_string(repo().join("cases/ieee39/ieee39_ref.dyr")).unwrap();
         let mut out = String::new();
@@ -614,7 +610,7 @@ mod substitution {
             out.push_str(&l);
             out.push('\n');
         }
-        out.push_str("35 'EXST1' 1 0 0.2 -0.2 1 0 200 0.02 5 -4 0.05 0 1 /\n");
+        out.push_str("35 'ESST3A' 1 0 0.2 -0.2 1 0 200 0.02 5 -4 0.05 0 1 /\n");
         out
     }
 
@@ -626,12 +622,13 @@ mod substitution {
         let pf = solve_ac(&case, &PfOptions::default()).unwrap();
         let built = build(&case, &data, &pf, &DynamicOptions::default()).unwrap();
         let w = built.warnings.join("\n");
+        assert!(!w.contains("GAST at bus 31 id 1 substituted"), "{w}");
+        assert!(built.dae.devices().iter().any(|d| d.model() == "GAST"));
         for want in [
             "ieee39_subst.dyr:2: EXDC2 at bus 30 id 1 substituted by IEEEX1: same 16 CONs",
-            "ieee39_subst.dyr:6: GAST at bus 31 id 1 substituted by TGOV1",
             "ieee39_subst.dyr:7: GENTPJ at bus 32 id 1 substituted by GENROU",
             "ieee39_subst.dyr:11: EXAC3 at bus 33 id 1 substituted by SEXS: generic exciter fallback",
-            "EXST1 at bus 35 id 1 not substituted by SEXS: the generator already has a exciter",
+            "ESST3A at bus 35 id 1 not substituted by SEXS: the generator already has a exciter",
             "generator at bus 34 id 1 has no supported machine model: substituted by REGCA1",
         ] {
             assert!(w.contains(want), "missing {want:?} in\n{w}");
