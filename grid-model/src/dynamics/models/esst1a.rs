@@ -102,10 +102,12 @@ impl Params {
         if !(uel == 1.0 || uel == 2.0 || uel == 3.0) {
             return err("UEL", format!("must be 1, 2 or 3 (got {uel})"));
         }
-        let vos = match values[1] {
-            v if v == 1.0 => Vos::VoltageSum,
-            v if v == 2.0 => Vos::AfterRegulator,
-            v => return err("VOS", format!("must be 1 or 2 (got {v})")),
+        let vos = if values[1] == 1.0 {
+            Vos::VoltageSum
+        } else if values[1] == 2.0 {
+            Vos::AfterRegulator
+        } else {
+            return err("VOS", format!("must be 1 or 2 (got {})", values[1]));
         };
         let c = &values[2..];
         let p = Params {

@@ -205,7 +205,7 @@ impl Device for Gast {
                 ),
             ));
         }
-        if !(pm0 <= p.at + AT_TOL) {
+        if pm0 > p.at + AT_TOL {
             return Err(init_error(
                 "GAST",
                 &m,

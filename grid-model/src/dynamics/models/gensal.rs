@@ -349,3 +349,35 @@ impl Device for Gensal {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn psse_accepted_data_runs_with_notes_and_impossible_data_is_refused() {
+        // The PSID 4-bus EXST1/EXAC1/ESST1A record: T''do = T''qo = 999 > T'do = 8,
+        // X'd = X''d = 0.4.
+        let c = [
+            8.0, 999.0, 999.0, 3.5, 4.0, 2.1, 2.1, 0.4, 0.4, 0.1, 0.0, 0.0,
+        ];
+        let p = Params::from_cons(&c).unwrap();
+        let notes = p.notes("GENSAL at bus 2 id 1");
+        assert_eq!(notes.len(), 2, "{notes:?}");
+        assert!(notes[0].contains("T''do = 999 ≥ T'do = 8"), "{}", notes[0]);
+        assert!(notes[1].contains("X'd = X''d = 0.4"), "{}", notes[1]);
+        let refuse = |k: usize, v: f64| {
+            let mut bad = c;
+            bad[k] = v;
+            Params::from_cons(&bad).unwrap_err()
+        };
+        assert_eq!(refuse(8, 0.5).field, "X'd"); // X'' > X'd
+        let e = refuse(9, 0.4); // Xl = X'd = X'': X'd − Xl divides
+        assert_eq!(
+            (e.field, e.message.as_str()),
+            ("X'd", "must be ≥ X''d and > Xl")
+        );
+        assert_eq!(refuse(0, 0.0).field, "T'do");
+        assert_eq!(refuse(6, 0.4).field, "Xq");
+    }
+}
