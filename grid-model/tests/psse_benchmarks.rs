@@ -357,6 +357,14 @@ fn unsupported_machine_records_get_a_machine_or_fail() {
         models.contains(&"GENROU") && !models.contains(&"REGCA1"),
         "{models:?}"
     );
+    // GENROE and GENSAE have fallback rules that apply only while they are unregistered.
+    use grid_model::dynamics::substitute::{rule, Context};
+    let ctx = Context { mbase: 100.0 };
+    let roe = [
+        8.0, 0.03, 0.4, 0.05, 6.175, 0.05, 1.8, 1.7, 0.3, 0.55, 0.25, 0.2, 0.0392, 0.2672,
+    ];
+    assert_eq!(rule("GENROE").unwrap().apply(&roe, &ctx).unwrap(), roe);
+    assert_eq!(rule("GENSAE").unwrap().to, "GENSAL");
     // A machine record of unknown layout: no converter stand-in, the build fails.
     let odd = "101 'GENCLS' 1 0 0 /\n102 'GENXYZ' 1 5.0 0.05 6.0 /\n";
     let data = parse_dyr(odd, file, &case).unwrap();

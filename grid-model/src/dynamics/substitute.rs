@@ -61,6 +61,22 @@ pub const RULES: &[Rule] = &[
         convert: gentpj,
     },
     Rule {
+        from: "GENROE",
+        to: "GENROU",
+        values: 14,
+        note: "same 14 CONs; exponential saturation read as GENROU's quadratic curve through \
+               the same S(1.0), S(1.2) (only while GENROE is not registered)",
+        convert: same_genrou,
+    },
+    Rule {
+        from: "GENSAE",
+        to: "GENSAL",
+        values: 12,
+        note: "same 12 CONs; exponential saturation on |psi''| read as GENSAL's quadratic \
+               curve on E'q (only while GENSAE is not registered)",
+        convert: same_gensal,
+    },
+    Rule {
         from: "EXDC2",
         to: "IEEEX1",
         values: 16,
@@ -461,6 +477,16 @@ fn hygov(c: &[f64], _: &Context) -> Result<Vec<f64>, String> {
         tw,
     ];
     checked(v, ieeeg2::Params::from_cons)
+}
+
+/// GENROE CONs: GENROU's 14.
+fn same_genrou(c: &[f64], _: &Context) -> Result<Vec<f64>, String> {
+    checked(c.to_vec(), genrou::Params::from_cons)
+}
+
+/// GENSAE CONs: GENSAL's 12.
+fn same_gensal(c: &[f64], _: &Context) -> Result<Vec<f64>, String> {
+    checked(c.to_vec(), gensal::Params::from_cons)
 }
 
 /// GENTPJ CONs: the 14 GENROU CONs, then Kis.
