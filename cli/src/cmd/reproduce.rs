@@ -346,7 +346,7 @@ fn print_tables(r: &Report) {
         println!("{mark} V={:.3}  {}", s.value, cells.join(" | "));
     }
     println!(
-        "\nTheorem 1 (V_PS ≥ max single-policy V): {}; switching path is {}the best enumerated sequence (best V = {:.3}).",
+        "\nTheorem 1 (V_PS ≥ max single-policy V): {}; switching path is {}the best enumerated sequence (best V = {}).",
         if r.theorem1_holds { "holds" } else { "VIOLATED" },
         if r.chosen_is_best { "" } else { "not " },
         fmt_opt(r.best_enumerated_value)
