@@ -145,3 +145,108 @@ fn known_first_estimates_give_the_same_run() {
     assert_eq!(a, b);
     assert!(switch_from(&m, &mut (), &S0, &[0], &cfg, Some(known)).is_err());
 }
+
+/// A process with a band: a state with x ≥ 5 needs no action, and an idle stage lets x
+/// drift down by 2 (protection alone). Policy 0 ("raise") adds 3, policy 1 ("jump") sets
+/// x to 6 but only once (then it has no action left). The value is the final x.
+struct Drift;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct D {
+    x: f64,
+    stage: usize,
+    jumped: bool,
+}
+
+impl Mdp for Drift {
+    type State = D;
+    type Worker = ();
+    type Record = (Option<usize>, f64);
+
+    fn new_worker(&self) -> Result<(), SwitchError> {
+        Ok(())
+    }
+    fn n_policies(&self) -> usize {
+        2
+    }
+    fn policy_name(&self, p: usize) -> String {
+        ["raise", "jump"][p].into()
+    }
+    fn horizon(&self) -> usize {
+        4
+    }
+    fn stage(&self, s: &D) -> usize {
+        s.stage
+    }
+    fn is_terminal(&self, _: &D) -> bool {
+        false
+    }
+    fn is_stochastic(&self) -> bool {
+        false
+    }
+    fn needs_action(&self, s: &D) -> bool {
+        s.x < 5.0
+    }
+    fn advance(
+        &self,
+        _: &mut (),
+        s: &D,
+        p: usize,
+        _: Option<StreamKey>,
+    ) -> Result<Step<D, (Option<usize>, f64)>, SwitchError> {
+        let (x, jumped) = match p {
+            0 => (s.x + 3.0, s.jumped),
+            _ if s.jumped => return Ok(Step::Unavailable),
+            _ => (6.0, true),
+        };
+        let next = D {
+            x,
+            stage: s.stage + 1,
+            jumped,
+        };
+        Ok(Step::Advanced(Box::new(next), (Some(p), x)))
+    }
+    fn idle(
+        &self,
+        _: &mut (),
+        s: &D,
+        _: Option<StreamKey>,
+    ) -> Result<Step<D, (Option<usize>, f64)>, SwitchError> {
+        let next = D {
+            x: s.x - 2.0,
+            stage: s.stage + 1,
+            ..*s
+        };
+        Ok(Step::Advanced(Box::new(next), (None, next.x)))
+    }
+    fn value(&self, s0: &D, records: &[(Option<usize>, f64)]) -> f64 {
+        records.last().map_or(s0.x, |r| r.1)
+    }
+    fn record_policy(&self, r: &(Option<usize>, f64)) -> Option<String> {
+        Some(r.0.map_or("none".into(), |p| self.policy_name(p)))
+    }
+}
+
+#[test]
+fn rollouts_run_to_the_horizon_and_act_again_when_the_band_breaks_again() {
+    let s0 = D {
+        x: 4.0,
+        stage: 0,
+        jumped: false,
+    };
+    // raise: 4 → 7 (holds) → 5 idle (holds) → 3 idle (broken) → 6 raise.
+    let r = rollout(&Drift, &mut (), &s0, 0, None).unwrap();
+    let path: Vec<Option<usize>> = r.stages.iter().map(|s| s.0).collect();
+    assert_eq!(path, [Some(0), None, None, Some(0)]);
+    assert_eq!(r.value, 6.0);
+    // jump: 4 → 6 → 4 idle → (no action left) 2 idle → 0 idle: still to the horizon.
+    let r = rollout(&Drift, &mut (), &s0, 1, None).unwrap();
+    assert_eq!(r.stages.len(), 4);
+    assert_eq!(r.value, 0.0);
+    assert!(r.admissible);
+    // Switching records `none` for the idle stages and re-decides when the band breaks.
+    let run = switch(&Drift, &mut (), &s0, &[0, 1], &SwitchConfig::default()).unwrap();
+    assert_eq!(run.path, ["raise", "none", "none", "raise"]);
+    assert_eq!(run.decisions.len(), 2);
+    assert_eq!(run.decisions[1].stage, 3);
+}
