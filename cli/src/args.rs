@@ -254,7 +254,7 @@ pub struct SwitchArgs {
     /// Contingency events (as for `simulate`). Repeatable.
     #[arg(long, value_parser = parse_event)]
     pub event: Vec<grid_model::dynamics::event::EventSpec>,
-    /// Policy set, e.g. `I,LS` or `I,LS,LS(0.2),noop`.
+    /// Policy set, e.g. `I,LS`, `I,LS,LSV,GR` or `library` (docs/ras-policies.md). `I,LS,LS(0.2),LSV,GR,I2,noop`, or `library` (all of them).
     #[arg(long, default_value = "I,LS")]
     pub policies: String,
     /// Report directory (default `gridswitch-switch/`).
@@ -353,7 +353,7 @@ pub struct SweepArgs {
     /// Contingency list: `all-n2`, `all-n1` or `random:N` (N-2 pairs drawn from --seed).
     #[arg(long, default_value = "all-n2")]
     pub contingencies: String,
-    /// Policy set, e.g. `I,LS`.
+    /// Policy set, e.g. `I,LS`, `I,LS,LSV,GR` or `library` (docs/ras-policies.md).
     #[arg(long, default_value = "I,LS")]
     pub policies: String,
     /// Decision horizon after the first dispatch, s: ⌈T / dispatch⌉ stages (overrides
