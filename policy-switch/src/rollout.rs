@@ -21,7 +21,8 @@ pub struct Rollout<R> {
 }
 
 /// Runs policy `p` from `s0` to the horizon. A policy with no action at `s0` itself is
-/// inadmissible there.
+/// inadmissible there (switching never picks it); its rollout is then the system under
+/// protection alone, which is what "always p" gives an operator.
 pub fn rollout<M: Mdp>(
     mdp: &M,
     w: &mut M::Worker,
@@ -35,11 +36,12 @@ pub fn rollout<M: Mdp>(
     while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
         let step = if mdp.needs_action(&s) {
             match mdp.advance(w, &s, p, stream)? {
-                Step::Unavailable if stages.is_empty() => {
-                    admissible = false;
-                    break;
+                Step::Unavailable => {
+                    // No action at the first dispatch: inadmissible for switching, but the
+                    // trajectory (protection alone) still runs to the horizon.
+                    admissible &= !stages.is_empty();
+                    mdp.idle(w, &s, stream)?
                 }
-                Step::Unavailable => mdp.idle(w, &s, stream)?,
                 step => step,
             }
         } else {
