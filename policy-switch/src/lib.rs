@@ -37,12 +37,14 @@ pub use mdp::{
 };
 pub use process::Mdp;
 pub use reward::{counted_load_mva, stage_reward, terminal_reward, value, ValueKind};
-pub use rollout::{estimate, rollout, Estimate, Rollout};
+pub use rollout::{estimate, rollout, rollout_states, Estimate, Rollout};
 pub use sweep::{
     at_points, branch_id, contingency_list, failed_point_record, merge_records, pending,
     read_records, run_contingency, run_sweep, trip_events, BaseLookup, Contingency, ContingencySet,
     ExperimentRecord, JsonlWriter, MergeCheck, OperatingPoint, OutcomeType, Shard, StageSummary,
     SweepBase, SweepBases, SweepConfig, SweepError, SweepRecord,
 };
-pub use switching::{argmax, switch, switch_from, DecisionRecord, SwitchConfig, SwitchRun};
+pub use switching::{
+    argmax, switch, switch_from, switch_known, DecisionRecord, SwitchConfig, SwitchRun,
+};
 pub use timeline::{replay, TimelinePoint};

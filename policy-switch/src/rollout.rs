@@ -30,6 +30,19 @@ pub fn rollout<M: Mdp>(
     p: usize,
     stream: Option<StreamKey>,
 ) -> Result<Rollout<M::Record>, SwitchError> {
+    Ok(rollout_states(mdp, w, s0, p, stream)?.0)
+}
+
+/// [`rollout`], also returning the state after each stage (for a caller that continues
+/// from them).
+pub fn rollout_states<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s0: &M::State,
+    p: usize,
+    stream: Option<StreamKey>,
+) -> Result<(Rollout<M::Record>, Vec<M::State>), SwitchError> {
+    let mut states = Vec::new();
     let mut stages = Vec::new();
     let mut s = s0.clone();
     let mut admissible = true;
@@ -50,17 +63,19 @@ pub fn rollout<M: Mdp>(
         match step {
             Step::Advanced(next, record) => {
                 stages.push(record);
+                states.push((*next).clone());
                 s = *next;
             }
             Step::NotNeeded | Step::Unavailable | Step::Collapsed => break,
         }
     }
     let value = mdp.value(s0, &stages);
-    Ok(Rollout {
+    let r = Rollout {
         stages,
         value,
         admissible,
-    })
+    };
+    Ok((r, states))
 }
 
 /// The estimate of one policy's value from a state.

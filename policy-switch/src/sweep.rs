@@ -32,8 +32,8 @@ use crate::budget::Budget;
 use crate::error::SwitchError;
 use crate::mdp::{MdpConfig, MdpState, StageRecord, StreamKey, World, WorldSpec};
 use crate::reward::{counted_load_mva, value};
-use crate::rollout::{rollout, Estimate};
-use crate::switching::{switch_from, SwitchConfig};
+use crate::rollout::rollout_states;
+use crate::switching::{switch, switch_known, SwitchConfig};
 
 /// Errors of a sweep, its output files and the merge.
 #[derive(Debug, thiserror::Error)]
@@ -643,25 +643,23 @@ fn evaluate(
     let mut best_single = f64::NEG_INFINITY;
     let mut known = Vec::with_capacity(names.len());
     for (p, name) in names.iter().enumerate() {
-        let r = rollout(&world, &mut w, &s0, p, Some(real))?;
+        let (r, states) = rollout_states(&world, &mut w, &s0, p, Some(real))?;
         best_single = best_single.max(r.value);
-        known.push(Estimate {
-            policy: name.clone(),
-            mean: if r.admissible { r.value } else { f64::NAN },
-            std: 0.0,
-            rollouts: 1,
-            admissible: r.admissible,
-        });
         experiments.insert(
             name.clone(),
             ExperimentRecord::of_stages(&world, &s0, &r.stages, 0),
         );
+        known.push((r, states));
     }
     let mut theorem1_gap = None;
     if names.len() > 1 {
-        // Deterministic: the single-policy rollouts are the first decision's exact estimates.
-        let first = (!world.config().exogenous.is_on()).then_some(known);
-        let run = switch_from(&world, &mut w, &s0, &all, &cfg.switch, first)?;
+        let run = if world.config().exogenous.is_on() {
+            switch(&world, &mut w, &s0, &all, &cfg.switch)?
+        } else {
+            // Deterministic: the single-policy rollouts are the first decision's exact
+            // estimates, and the chosen one's stages are the real trajectory's.
+            switch_known(&world, &mut w, &s0, &all, &cfg.switch, &known)?
+        };
         let used = run
             .decisions
             .iter()

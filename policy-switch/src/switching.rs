@@ -5,7 +5,7 @@ use crate::budget::{estimate_with, Budget};
 use crate::error::SwitchError;
 use crate::mdp::{Step, StreamKey, NONE};
 use crate::process::Mdp;
-use crate::rollout::Estimate;
+use crate::rollout::{summarise, Estimate, Rollout};
 
 /// Rollout settings of the switching engine.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -81,23 +81,101 @@ pub fn switch_from<M: Mdp>(
     s0: &M::State,
     set: &[usize],
     cfg: &SwitchConfig,
-    mut first: Option<Vec<Estimate>>,
+    first: Option<Vec<Estimate>>,
 ) -> Result<SwitchRun<M::Record>, SwitchError> {
     if first.as_ref().is_some_and(|f| f.len() != set.len()) {
         return Err(SwitchError::Config(
             "first-decision estimates do not match the policy set".into(),
         ));
     }
-    let real = StreamKey {
-        seed: cfg.seed,
-        rollout: u64::MAX,
-    };
-    let mut s = s0.clone();
     let mut run = SwitchRun {
         path: Vec::new(),
         stages: Vec::new(),
         decisions: Vec::new(),
         value: 0.0,
+    };
+    continue_switch(mdp, w, s0, s0.clone(), set, cfg, first, &mut run)?;
+    Ok(run)
+}
+
+/// [`switch`] in a deterministic process whose base policies' rollouts from `s0` are known
+/// (one per policy of `set`, with the state after each stage, as
+/// [`crate::rollout::rollout_states`] returns them). The first decision takes their values;
+/// the chosen policy's trajectory is then the real one until a state needs a decision
+/// again, so those stages are taken from its rollout instead of being simulated twice.
+pub fn switch_known<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s0: &M::State,
+    set: &[usize],
+    cfg: &SwitchConfig,
+    known: &[(Rollout<M::Record>, Vec<M::State>)],
+) -> Result<SwitchRun<M::Record>, SwitchError> {
+    if known.len() != set.len() || mdp.is_stochastic() {
+        return Err(SwitchError::Config(
+            "known rollouts need a deterministic process and one rollout per policy".into(),
+        ));
+    }
+    let estimates: Vec<Estimate> = set
+        .iter()
+        .zip(known)
+        .map(|(&p, (r, _))| summarise(mdp.policy_name(p), &[r.value], r.admissible))
+        .collect();
+    let mut run = SwitchRun {
+        path: Vec::new(),
+        stages: Vec::new(),
+        decisions: Vec::new(),
+        value: 0.0,
+    };
+    let best = argmax(&estimates);
+    let needs = mdp.needs_action(s0) && !mdp.is_terminal(s0) && mdp.stage(s0) < mdp.horizon();
+    let (Some(k), true) = (best, needs) else {
+        return switch_from(mdp, w, s0, set, cfg, Some(estimates));
+    };
+    run.decisions.push(DecisionRecord {
+        t: mdp.time(s0),
+        stage: mdp.stage(s0),
+        chosen: Some(estimates[k].policy.clone()),
+        estimates,
+    });
+    let (r, states) = &known[k];
+    let mut s = s0.clone();
+    for (j, (record, next)) in r.stages.iter().zip(states).enumerate() {
+        if j > 0 && mdp.needs_action(&s) {
+            break;
+        }
+        let name = mdp.record_policy(record);
+        let name = name.unwrap_or_else(|| {
+            if j == 0 {
+                mdp.policy_name(set[k])
+            } else {
+                NONE.into()
+            }
+        });
+        run.path.push(name);
+        run.stages.push(record.clone());
+        s = next.clone();
+    }
+    continue_switch(mdp, w, s0, s, set, cfg, None, &mut run)?;
+    Ok(run)
+}
+
+/// The switching loop from `s` (reached from `s0` along `run`) to the horizon; sets the
+/// value of `run`.
+#[allow(clippy::too_many_arguments)]
+fn continue_switch<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s0: &M::State,
+    mut s: M::State,
+    set: &[usize],
+    cfg: &SwitchConfig,
+    mut first: Option<Vec<Estimate>>,
+    run: &mut SwitchRun<M::Record>,
+) -> Result<(), SwitchError> {
+    let real = StreamKey {
+        seed: cfg.seed,
+        rollout: u64::MAX,
     };
     while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
         let stage = mdp.stage(&s);
@@ -123,7 +201,7 @@ pub fn switch_from<M: Mdp>(
         s = *next;
     }
     run.value = mdp.value(s0, &run.stages);
-    Ok(run)
+    Ok(())
 }
 
 /// One decision at `s`: estimates every policy of `set` (or takes the known ones), records

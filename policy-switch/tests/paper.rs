@@ -175,3 +175,20 @@ fn every_trajectory_runs_to_the_horizon_and_idle_stages_are_none() {
         );
     }
 }
+
+#[test]
+fn switching_from_known_rollouts_is_the_simulated_switching_run() {
+    use policy_switch::{rollout_states, switch_known};
+    let world = world(MdpConfig::default());
+    let mut w = world.worker().unwrap();
+    let s0 = world.initial_state(&mut w).unwrap().unwrap();
+    let cfg = SwitchConfig::default();
+    let known: Vec<_> = (0..2)
+        .map(|p| rollout_states(&world, &mut w, &s0, p, None).unwrap())
+        .collect();
+    let a = switch(&world, &mut w, &s0, &[0, 1], &cfg).unwrap();
+    let b = switch_known(&world, &mut w, &s0, &[0, 1], &cfg, &known).unwrap();
+    assert_eq!(a.path, b.path);
+    assert_eq!(a.value.to_bits(), b.value.to_bits());
+    assert_eq!(a.stages, b.stages);
+}

@@ -250,3 +250,36 @@ fn rollouts_run_to_the_horizon_and_act_again_when_the_band_breaks_again() {
     assert_eq!(run.decisions.len(), 2);
     assert_eq!(run.decisions[1].stage, 3);
 }
+
+#[test]
+fn switching_from_known_rollouts_equals_switching() {
+    use policy_switch::{rollout_states, switch_known};
+    let cfg = SwitchConfig::default();
+    let d0 = D {
+        x: 4.0,
+        stage: 0,
+        jumped: false,
+    };
+    let known: Vec<_> = (0..2)
+        .map(|p| rollout_states(&Drift, &mut (), &d0, p, None).unwrap())
+        .collect();
+    let a = switch(&Drift, &mut (), &d0, &[0, 1], &cfg).unwrap();
+    let b = switch_known(&Drift, &mut (), &d0, &[0, 1], &cfg, &known).unwrap();
+    assert_eq!(a, b);
+    let m = AddOrDouble { noise: 0.0 };
+    let known: Vec<_> = (0..2)
+        .map(|p| rollout_states(&m, &mut (), &S0, p, None).unwrap())
+        .collect();
+    let a = switch(&m, &mut (), &S0, &[0, 1], &cfg).unwrap();
+    let b = switch_known(&m, &mut (), &S0, &[0, 1], &cfg, &known).unwrap();
+    assert_eq!(a, b);
+    assert!(switch_known(
+        &AddOrDouble { noise: 0.5 },
+        &mut (),
+        &S0,
+        &[0, 1],
+        &cfg,
+        &known
+    )
+    .is_err());
+}
