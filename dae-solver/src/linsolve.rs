@@ -575,6 +575,65 @@ mod tests {
         assert_eq!(a, b, "the fallback is a fresh factorisation");
     }
 
+    /// A `k × k` grid's five-point stencil (`k²` unknowns), unsymmetric values: any
+    /// elimination order fills in (pairs and values).
+    fn grid(k: usize) -> (Vec<(usize, usize)>, Vec<f64>) {
+        let mut pairs = Vec::new();
+        let mut vals = Vec::new();
+        for r in 0..k {
+            for c in 0..k {
+                let i = r * k + c;
+                pairs.push((i, i));
+                vals.push(4.0 + (i as f64).cos());
+                let mut link = |j: usize, v: f64| {
+                    pairs.push((i, j));
+                    vals.push(v);
+                };
+                if c + 1 < k {
+                    link(i + 1, -1.0 - 0.01 * i as f64);
+                }
+                if c > 0 {
+                    link(i - 1, -0.7);
+                }
+                if r + 1 < k {
+                    link(i + k, -0.9 + 0.02 * (i as f64).sin());
+                }
+                if r > 0 {
+                    link(i - k, -1.1);
+                }
+            }
+        }
+        (pairs, vals)
+    }
+
+    #[test]
+    fn refactor_after_a_solve_equals_a_fresh_factorisation() {
+        // The solve leaves its result in the workspace the refactorisation accumulates in;
+        // the elimination must not start from it.
+        let n = 36;
+        let (pairs, vals) = grid(6);
+        let (p, slots) = CscPattern::from_pairs(n, &pairs).unwrap();
+        let mut csc = vec![0.0; p.nnz()];
+        for (k, &s) in slots.iter().enumerate() {
+            csc[s] += vals[k];
+        }
+        let mut lu = SparseLu::new(&p, LuKind::Simplicial).unwrap();
+        lu.values_mut().copy_from_slice(&csc);
+        lu.factor().unwrap();
+        let mut dirty: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        lu.solve_in_place(&mut dirty).unwrap();
+        let scaled: Vec<f64> = csc.iter().map(|v| v * 1.01).collect();
+        lu.values_mut().copy_from_slice(&scaled);
+        assert!(lu.refactor().unwrap(), "the pivots hold");
+        let mut full = SparseLu::new(&p, LuKind::Simplicial).unwrap();
+        full.values_mut().copy_from_slice(&scaled);
+        full.factor().unwrap();
+        let (mut a, mut b) = (vec![1.0; n], vec![1.0; n]);
+        lu.solve_in_place(&mut a).unwrap();
+        full.solve_in_place(&mut b).unwrap();
+        assert_eq!(a, b);
+    }
+
     #[test]
     fn structurally_singular_names_a_column() {
         // Column 1 has no entries.

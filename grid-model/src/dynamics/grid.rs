@@ -102,6 +102,9 @@ struct Layout {
 #[derive(Debug, Clone)]
 pub struct GridDae {
     ybus: Ybus,
+    /// The Ybus as built (every device in service, loads at scale 1, no faults), from which
+    /// [`GridDae::restore_status`] re-applies a status.
+    ybus0: Ybus,
     topology: Topology,
     /// (from, to) bus indices of every branch.
     ends: Vec<(usize, usize)>,
@@ -160,6 +163,7 @@ impl GridDae {
         };
         let islands = Islands::default();
         let mut dae = GridDae {
+            ybus0: ybus.clone(),
             ybus,
             topology,
             ends,
@@ -341,40 +345,40 @@ impl GridDae {
     }
 
     /// Restores a status saved earlier from the same DAE (a snapshot), updating the
-    /// admittances to match.
+    /// admittances to match. The Ybus is rebuilt from the one as built, in a fixed order,
+    /// so its values are a function of `status` alone: undoing earlier switching by adding
+    /// and subtracting admittances would leave round-off that depends on what ran before
+    /// (and make a sweep's records depend on which contingencies shared a worker).
     pub fn restore_status(&mut self, status: &NetworkStatus) {
-        if &self.status == status {
-            return;
-        }
-        for (k, &on) in status.branch_on.iter().enumerate() {
-            let (f, t) = self.ends[k];
-            let eff = on && status.bus_on[f] && status.bus_on[t];
+        self.status.clone_from(status);
+        self.ybus.reset_to(&self.ybus0);
+        for k in 0..self.ends.len() {
+            let eff = self.status.branch_on[k] && self.branch_ends_on(k);
             self.ybus.set_branch_status(k, eff);
         }
-        for b in 0..self.n_bus() {
-            self.ybus
-                .add_diag(b, status.fault[b] - self.status.fault[b]);
-        }
-        for k in 0..self.load_y.len() {
-            let (bus, y) = self.load_y[k];
-            let ds = status.load_scale[k] - self.status.load_scale[k];
-            self.ybus.add_diag(bus, y * ds);
-            if let Some(d) = self.zip_of_load[k] {
-                self.devices[d].set_scale(status.load_scale[k]);
+        let zero = c64::new(0.0, 0.0);
+        for (b, &y) in self.status.fault.iter().enumerate() {
+            if y != zero {
+                self.ybus.add_diag(b, y);
             }
         }
-        for d in 0..self.devices.len() {
-            if status.device_on[d] != self.status.device_on[d] {
-                if let Some((bus, y)) = self.devices[d].norton_admittance() {
-                    let sign = if status.device_on[d] { 1.0 } else { -1.0 };
-                    self.ybus.add_diag(bus, y * sign);
+        for (k, &(bus, y)) in self.load_y.iter().enumerate() {
+            let scale = self.status.load_scale[k];
+            if scale != 1.0 {
+                self.ybus.add_diag(bus, y * (scale - 1.0));
+            }
+            if let Some(d) = self.zip_of_load[k] {
+                self.devices[d].set_scale(scale);
+            }
+        }
+        for (d, dev) in self.devices.iter_mut().enumerate() {
+            if !self.status.device_on[d] {
+                if let Some((bus, y)) = dev.norton_admittance() {
+                    self.ybus.add_diag(bus, -y);
                 }
             }
-        }
-        self.status = status.clone();
-        for dev in &mut self.devices {
             if let Some(m) = dev.machine_links() {
-                dev.set_frame_speed(status.frame[m.bus].speed);
+                dev.set_frame_speed(self.status.frame[m.bus].speed);
             }
         }
         self.refresh_islands();

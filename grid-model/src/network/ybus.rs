@@ -190,6 +190,20 @@ impl Ybus {
         true
     }
 
+    /// Resets the values and branch statuses to those of `base`, a Ybus of the same case
+    /// (e.g. a copy taken before any switching): floating-point additions do not undo
+    /// exactly, so this is how a status is re-applied without depending on the history.
+    /// Panics if `base` has another pattern.
+    pub fn reset_to(&mut self, base: &Ybus) {
+        assert_eq!(
+            self.y.val().len(),
+            base.y.val().len(),
+            "Ybus of another case"
+        );
+        self.y.val_mut().copy_from_slice(base.y.val());
+        self.status.copy_from_slice(&base.status);
+    }
+
     /// Adds admittance `y` (pu) to the diagonal of `bus` (shunt, fault; subtract to remove).
     pub fn add_diag(&mut self, bus: usize, y: c64) {
         let p = self.diag[bus];
