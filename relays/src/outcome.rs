@@ -3,6 +3,7 @@
 
 use std::fmt;
 
+use grid_model::dynamics::sim::CollapseCause;
 use grid_model::BranchKind;
 
 use crate::sample::{GridInfo, Sample};
@@ -38,15 +39,18 @@ pub struct Outcome {
     pub buses_out_of_band: usize,
     /// Every energised bus within the band and no collapse (the paper's B).
     pub band_ok: bool,
-    /// The simulation collapsed numerically.
+    /// The simulation collapsed (numerically, or by a collapse criterion).
     pub collapsed: bool,
+    /// Why it collapsed (`None` when it did not, and in records written before the field).
+    #[serde(default)]
+    pub collapse_cause: Option<CollapseCause>,
 }
 
 /// Smallest served fraction still counted as a load in service.
 const SERVED_EPS: f64 = 1e-9;
 
 impl Outcome {
-    /// Metrics of sample `s`.
+    /// Metrics of sample `s` (`collapse_cause` is left `None` for the caller to fill).
     pub fn of_sample(grid: &GridInfo, s: &Sample, band: &BandSettings, collapsed: bool) -> Self {
         let mut served = 0.0;
         let mut loads_lost = 0;
@@ -101,6 +105,7 @@ impl Outcome {
             buses_out_of_band: out,
             band_ok: out == 0 && !collapsed,
             collapsed,
+            collapse_cause: None,
         }
     }
 }
@@ -129,6 +134,10 @@ impl fmt::Display for Outcome {
             "  energised V range     {:.4} – {:.4} pu ({} buses outside the band)",
             self.v_min, self.v_max, self.buses_out_of_band
         )?;
-        write!(f, "  collapsed             {}", yes(self.collapsed))
+        write!(f, "  collapsed             {}", yes(self.collapsed))?;
+        match &self.collapse_cause {
+            Some(c) => write!(f, " ({c})"),
+            None => Ok(()),
+        }
     }
 }

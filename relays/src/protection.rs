@@ -6,7 +6,7 @@
 use std::sync::Arc;
 
 use grid_model::dynamics::event::ActionKind;
-use grid_model::dynamics::sim::{SimError, Simulation};
+use grid_model::dynamics::sim::{CollapseCause, SimError, Simulation};
 use grid_model::io::dyr::DynamicData;
 use grid_model::Case;
 
@@ -52,6 +52,8 @@ pub struct ProtectionState {
     next_point: u64,
     /// Time of the collapse, if the simulation collapsed.
     collapsed_at: Option<f64>,
+    /// Why it collapsed.
+    collapse_cause: Option<CollapseCause>,
 }
 
 /// How a protected run ended.
@@ -121,6 +123,7 @@ impl Protection {
             observed,
             next_point: 1,
             collapsed_at: None,
+            collapse_cause: None,
         };
         Protection {
             grid: Arc::new(grid),
@@ -164,6 +167,11 @@ impl Protection {
         self.state.collapsed_at
     }
 
+    /// Why the simulation collapsed, if it did.
+    pub fn collapse_cause(&self) -> Option<&CollapseCause> {
+        self.state.collapse_cause.as_ref()
+    }
+
     /// Samples `sim` and evaluates every enabled relay without applying anything; the
     /// operations are returned (timers and integrators advance by one interval).
     pub fn evaluate(&mut self, sim: &Simulation) -> &[Trip] {
@@ -190,7 +198,9 @@ impl Protection {
     pub fn outcome(&mut self, sim: &Simulation) -> Outcome {
         self.sample.fill(&self.grid, sim);
         let collapsed = self.state.collapsed_at.is_some();
-        Outcome::of_sample(&self.grid, &self.sample, &self.settings.band, collapsed)
+        let mut o = Outcome::of_sample(&self.grid, &self.sample, &self.settings.band, collapsed);
+        o.collapse_cause.clone_from(&self.state.collapse_cause);
+        o
     }
 
     /// Runs `sim` to `t_end`, stopping at every relay-grid point on the way to evaluate the
@@ -334,11 +344,13 @@ impl Protection {
             return Err(e.into());
         };
         self.state.collapsed_at = Some(t);
+        let cause_text = cause.to_string();
+        self.state.collapse_cause = Some(cause);
         on_event(&Event {
             t,
             kind: EventKind::Collapse,
             element: "system".into(),
-            cause: cause.to_string(),
+            cause: cause_text,
         });
         Ok(RunEnd::Collapsed(t))
     }

@@ -7,7 +7,7 @@ use anyhow::{bail, Context};
 use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions, LoadModel};
 use grid_model::dynamics::event::EventSpec;
 use grid_model::dynamics::initial_pf::solve_initial;
-use grid_model::dynamics::sim::{SimError, SimOptions, Simulation};
+use grid_model::dynamics::sim::{CollapseCause, SimError, SimOptions, Simulation};
 use grid_model::dynamics::trajectory::Trajectory;
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::read_case;
@@ -39,6 +39,8 @@ struct Summary {
     tf: f64,
     step: f64,
     cause: Option<String>,
+    /// The collapse's cause as data (`{"kind": "voltage_out_of_range", "bus": …, "v": …}`).
+    collapse_cause: Option<CollapseCause>,
     steps: u64,
     newton_iterations: u64,
     jacobian_evaluations: u64,
@@ -162,10 +164,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     };
     let wall_seconds = t_run.elapsed().as_secs_f64();
     let stats = sim.stats();
-    let (outcome, cause) = match &result {
-        Ok(()) => ("completed", None),
-        Err(SimError::Collapse { cause, .. }) => ("collapsed", Some(cause.to_string())),
-        Err(e) => ("failed", Some(e.to_string())),
+    let (outcome, cause, collapse_cause) = match &result {
+        Ok(()) => ("completed", None, None),
+        Err(SimError::Collapse { cause, .. }) => {
+            ("collapsed", Some(cause.to_string()), Some(cause.clone()))
+        }
+        Err(e) => ("failed", Some(e.to_string()), None),
     };
     if let Some(path) = &args.out {
         write_csv(path, &traj)?;
@@ -180,6 +184,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
         tf,
         step,
         cause: cause.clone(),
+        collapse_cause,
         steps: stats.steps,
         newton_iterations: stats.newton_iterations,
         jacobian_evaluations: stats.jacobian_evaluations,
@@ -290,9 +295,13 @@ fn run_protected(
     );
     Ok(match end {
         relays::RunEnd::Completed => Ok(()),
-        relays::RunEnd::Collapsed(t) => {
-            Err(SimError::Invalid(format!("collapsed at t = {t:.4} s")))
-        }
+        relays::RunEnd::Collapsed(t) => match prot.collapse_cause() {
+            Some(cause) => Err(SimError::Collapse {
+                t,
+                cause: cause.clone(),
+            }),
+            None => Err(SimError::Invalid(format!("collapsed at t = {t:.4} s"))),
+        },
     })
 }
 

@@ -23,6 +23,8 @@ pub struct SimOptions {
     /// ~4e-9. `f64::INFINITY` keeps every island in the synchronous frame (with a
     /// complex-ratio predictor of the voltages instead).
     pub frame_tol: f64,
+    /// When a run is declared collapsed before its numerics fail.
+    pub collapse: CollapseCriteria,
 }
 
 impl Default for SimOptions {
@@ -31,6 +33,175 @@ impl Default for SimOptions {
             h: 1.0 / 120.0,
             solver: Options::default(),
             frame_tol: 5e-4,
+            collapse: CollapseCriteria::default(),
+        }
+    }
+}
+
+/// Physical criteria, checked after every step, that declare a run collapsed while the
+/// solver still finds (meaningless) solutions, and a budget on the integrator's work. A
+/// criterion is off at an infinite (or, for lower bounds, zero) value. The defaults leave
+/// every normal run alone: a bolted fault of a few cycles, an island slowing to 48 Hz, a
+/// machine slipping poles without generator protection all run to the end. See
+/// `docs/grid-dae.md`, section Collapse.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CollapseCriteria {
+    /// Highest voltage magnitude of an energised bus, pu. Default 2.
+    pub v_max_pu: f64,
+    /// Lowest voltage magnitude of an energised bus, pu, when it stays below for
+    /// [`CollapseCriteria::v_min_hold_s`]. Default 0.05 (a bolted fault is below it
+    /// while it lasts).
+    pub v_min_pu: f64,
+    /// How long a bus must stay below [`CollapseCriteria::v_min_pu`], s. Default 1.
+    pub v_min_hold_s: f64,
+    /// Lowest speed of an in-service machine on an energised bus, pu. Default 0.5.
+    pub speed_min_pu: f64,
+    /// Highest speed of an in-service machine on an energised bus, pu. Default 1.5.
+    pub speed_max_pu: f64,
+    /// Largest `|δ − δ_COI|` of an in-service machine, in turns (2π rad), with `δ_COI` the
+    /// MBASE-weighted mean angle of its island. Default infinite (off): a machine slipping
+    /// poles is physics the run should show, and the generator relay trips it.
+    pub pole_slip_turns: f64,
+    /// Integrator substeps (accepted and rejected) since the last event or the start, as a
+    /// multiple of the nominal steps of that interval (`Δt / h`, counted as at least
+    /// [`BUDGET_MIN_STEPS`] so that one hard step right after an event may halve a few
+    /// times): beyond it the run is declared collapsed. Default 20. A normal run takes
+    /// one substep per step.
+    pub step_budget: f64,
+}
+
+/// The nominal step count [`CollapseCriteria::step_budget`] multiplies is at least this.
+pub const BUDGET_MIN_STEPS: f64 = 10.0;
+
+impl Default for CollapseCriteria {
+    fn default() -> Self {
+        CollapseCriteria {
+            v_max_pu: 2.0,
+            v_min_pu: 0.05,
+            v_min_hold_s: 1.0,
+            speed_min_pu: 0.5,
+            speed_max_pu: 1.5,
+            pole_slip_turns: f64::INFINITY,
+            step_budget: 20.0,
+        }
+    }
+}
+
+impl CollapseCriteria {
+    /// Every criterion off: only a numerical failure ends a run.
+    pub fn off() -> Self {
+        CollapseCriteria {
+            v_max_pu: f64::INFINITY,
+            v_min_pu: 0.0,
+            v_min_hold_s: f64::INFINITY,
+            speed_min_pu: 0.0,
+            speed_max_pu: f64::INFINITY,
+            pole_slip_turns: f64::INFINITY,
+            step_budget: f64::INFINITY,
+        }
+    }
+
+    fn validate(&self) -> Result<(), SimError> {
+        let c = self;
+        let ok = |v: f64| !v.is_nan() && v >= 0.0;
+        let checks = [
+            ("v_max_pu", c.v_max_pu > 0.0 && ok(c.v_max_pu)),
+            ("v_min_pu", ok(c.v_min_pu) && c.v_min_pu < c.v_max_pu),
+            ("v_min_hold_s", ok(c.v_min_hold_s)),
+            (
+                "speed_min_pu",
+                ok(c.speed_min_pu) && c.speed_min_pu < c.speed_max_pu,
+            ),
+            ("speed_max_pu", ok(c.speed_max_pu)),
+            (
+                "pole_slip_turns",
+                c.pole_slip_turns > 0.0 && ok(c.pole_slip_turns),
+            ),
+            ("step_budget", c.step_budget >= 1.0 && ok(c.step_budget)),
+        ];
+        match checks.iter().find(|(_, good)| !good) {
+            Some((name, _)) => Err(SimError::Invalid(format!(
+                "collapse criterion {name} out of range: {c:?}"
+            ))),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Why a run was declared collapsed. Serialised with a `kind` tag in snake case, e.g.
+/// `{"kind": "voltage_out_of_range", "bus": 14, "v": 2.31}`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum CollapseCause {
+    /// The integrator failed: Newton divergence, a singular matrix or non-finite values
+    /// down to the smallest substep.
+    NewtonFailure {
+        /// The solver's error.
+        error: String,
+    },
+    /// An energised bus beyond [`CollapseCriteria::v_max_pu`], or below
+    /// [`CollapseCriteria::v_min_pu`] for [`CollapseCriteria::v_min_hold_s`].
+    VoltageOutOfRange {
+        /// External bus number.
+        bus: u32,
+        /// Voltage magnitude, pu.
+        v: f64,
+    },
+    /// A machine's speed outside [`CollapseCriteria::speed_min_pu`],
+    /// [`CollapseCriteria::speed_max_pu`].
+    SpeedOutOfRange {
+        /// External number of the machine's bus.
+        bus: u32,
+        /// Speed, pu.
+        speed: f64,
+    },
+    /// A machine more than [`CollapseCriteria::pole_slip_turns`] turns from its island's
+    /// centre of angle.
+    PoleSlip {
+        /// External number of the machine's bus.
+        bus: u32,
+        /// `δ − δ_COI`, rad.
+        angle: f64,
+    },
+    /// More integrator substeps since the last event than [`CollapseCriteria::step_budget`]
+    /// allows.
+    StepBudget {
+        /// Substeps (accepted and rejected) since the last event.
+        substeps: u64,
+        /// Nominal steps of that interval.
+        nominal: f64,
+    },
+}
+
+impl std::fmt::Display for CollapseCause {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            CollapseCause::NewtonFailure { error } => write!(f, "numerical failure: {error}"),
+            CollapseCause::VoltageOutOfRange { bus, v } => {
+                write!(f, "voltage out of range at bus {bus}: |V| = {v:.4} pu")
+            }
+            CollapseCause::SpeedOutOfRange { bus, speed } => {
+                write!(f, "speed out of range of the machine at bus {bus}: {speed:.4} pu")
+            }
+            CollapseCause::PoleSlip { bus, angle } => write!(
+                f,
+                "pole slip of the machine at bus {bus}: δ − δ_COI = {:.1} turns",
+                angle / std::f64::consts::TAU
+            ),
+            CollapseCause::StepBudget { substeps, nominal } => write!(
+                f,
+                "step budget exceeded: {substeps} substeps since the last event for {nominal:.0} nominal steps"
+            ),
+        }
+    }
+}
+
+impl From<DaeError> for CollapseCause {
+    fn from(e: DaeError) -> Self {
+        CollapseCause::NewtonFailure {
+            error: e.to_string(),
         }
     }
 }
@@ -39,13 +210,15 @@ impl Default for SimOptions {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum SimError {
-    /// The numerical solution failed: the system collapsed (or the step is too coarse).
+    /// The system collapsed: the numerical solution failed, or a
+    /// [`CollapseCriteria`] criterion was met. The simulation keeps the cause
+    /// ([`Simulation::collapse`]) until a restore.
     #[error("simulation stopped at t = {t:.4} s: {cause}")]
     Collapse {
         /// Last time reached, s.
         t: f64,
-        /// The solver's error.
-        cause: DaeError,
+        /// Why.
+        cause: CollapseCause,
     },
     /// Invalid settings.
     #[error("{0}")]
@@ -88,6 +261,37 @@ pub struct Snapshot {
     pub state: DaeState,
     /// Pending actions.
     pub pending: Vec<Action>,
+    /// The collapse detector's state.
+    pub watch: CollapseWatch,
+}
+
+/// What the collapse detection carries from step to step (part of every snapshot).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CollapseWatch {
+    /// Time of the last event, start or restore, s.
+    t_mark: f64,
+    /// Integrator substeps (accepted + rejected) since then.
+    substeps: u64,
+    /// Per bus: since when its voltage has been below the low limit (NaN: it is not).
+    low_since: Vec<f64>,
+    /// The collapse, once declared.
+    collapsed: Option<(f64, CollapseCause)>,
+}
+
+impl CollapseWatch {
+    fn new(t0: f64, n_bus: usize) -> Self {
+        CollapseWatch {
+            t_mark: t0,
+            substeps: 0,
+            low_since: vec![f64::NAN; n_bus],
+            collapsed: None,
+        }
+    }
+
+    /// The collapse, if one was declared: time and cause.
+    pub fn collapsed(&self) -> Option<&(f64, CollapseCause)> {
+        self.collapsed.as_ref()
+    }
 }
 
 /// A running simulation.
@@ -99,6 +303,9 @@ pub struct Simulation {
     opts: SimOptions,
     /// Per island: (Σ MBASE·ω, Σ MBASE, frame speed), scratch of [`Simulation::recenter_frames`].
     frame_acc: Vec<(f64, f64, f64)>,
+    watch: CollapseWatch,
+    /// Per island: (Σ MBASE·δ, Σ MBASE), scratch of the pole-slip check.
+    coi_acc: Vec<(f64, f64)>,
 }
 
 impl Simulation {
@@ -119,8 +326,12 @@ impl Simulation {
                 opts.frame_tol
             )));
         }
-        let integ = Integrator::new(&dae, opts.solver.clone())
-            .map_err(|cause| SimError::Collapse { t: t0, cause })?;
+        opts.collapse.validate()?;
+        let integ = Integrator::new(&dae, opts.solver.clone()).map_err(|e| SimError::Collapse {
+            t: t0,
+            cause: e.into(),
+        })?;
+        let watch = CollapseWatch::new(t0, dae.n_bus());
         let mut sim = Simulation {
             dae,
             integ,
@@ -128,6 +339,8 @@ impl Simulation {
             pending: Vec::new(),
             opts,
             frame_acc: Vec::new(),
+            watch,
+            coi_acc: Vec::new(),
         };
         sim.reinitialize()?;
         Ok(sim)
@@ -135,10 +348,117 @@ impl Simulation {
 
     fn reinitialize(&mut self) -> Result<(), SimError> {
         let t = self.state.t;
-        self.integ
-            .reinitialize(&self.dae, &mut self.state)
-            .map(|_| ())
-            .map_err(|cause| SimError::Collapse { t, cause })
+        self.watch.t_mark = t;
+        self.watch.substeps = 0;
+        match self.integ.reinitialize(&self.dae, &mut self.state) {
+            Ok(_) => Ok(()),
+            Err(e) => Err(self.declare(t, e.into())),
+        }
+    }
+
+    /// Records a collapse and returns it as the error.
+    fn declare(&mut self, t: f64, cause: CollapseCause) -> SimError {
+        self.watch.collapsed = Some((t, cause.clone()));
+        SimError::Collapse { t, cause }
+    }
+
+    /// The collapse, if this run (since its start or last restore) was declared collapsed:
+    /// time and cause.
+    pub fn collapse(&self) -> Option<&(f64, CollapseCause)> {
+        self.watch.collapsed()
+    }
+
+    /// Applies the [`CollapseCriteria`] to the state just reached; `substeps` is what the
+    /// integrator took for the last step (accepted and rejected). Allocation-free.
+    fn check_collapse(&mut self, substeps: u64) -> Option<CollapseCause> {
+        let c = &self.opts.collapse;
+        let (t, h) = (self.state.t, self.opts.h);
+        let w = &mut self.watch;
+        w.substeps += substeps;
+        let nominal = ((t - w.t_mark) / h).max(BUDGET_MIN_STEPS);
+        if w.substeps as f64 > c.step_budget * nominal {
+            return Some(CollapseCause::StepBudget {
+                substeps: w.substeps,
+                nominal,
+            });
+        }
+        let (status, meta) = (self.dae.status(), self.dae.meta());
+        let y = &self.state.y;
+        for (b, since) in w.low_since.iter_mut().enumerate() {
+            if !status.bus_live[b] {
+                *since = f64::NAN;
+                continue;
+            }
+            let v = y[2 * b].hypot(y[2 * b + 1]);
+            let bus = meta.bus_number[b];
+            if v > c.v_max_pu {
+                return Some(CollapseCause::VoltageOutOfRange { bus, v });
+            }
+            if v < c.v_min_pu {
+                if since.is_nan() {
+                    *since = t;
+                }
+                if t - *since >= c.v_min_hold_s {
+                    return Some(CollapseCause::VoltageOutOfRange { bus, v });
+                }
+            } else {
+                *since = f64::NAN;
+            }
+        }
+        let slips = c.pole_slip_turns.is_finite();
+        let (islands, devices) = (self.dae.islands(), self.dae.devices());
+        if slips {
+            self.coi_acc.clear();
+            self.coi_acc.resize(islands.count, (0.0, 0.0));
+        }
+        let var = |v: Var| match v {
+            Var::X(k) => self.state.x[k],
+            Var::Y(k) => self.state.y[k],
+        };
+        for (d, dev) in devices.iter().enumerate() {
+            let Some(m) = dev.machine_links() else {
+                continue;
+            };
+            if !(status.device_on[d] && status.bus_live[m.bus]) {
+                continue;
+            }
+            let speed = var(m.omega);
+            if !(c.speed_min_pu..=c.speed_max_pu).contains(&speed) {
+                return Some(CollapseCause::SpeedOutOfRange {
+                    bus: m.bus_number,
+                    speed,
+                });
+            }
+            if let (true, Some(i)) = (slips, islands.of_bus[m.bus]) {
+                let acc = &mut self.coi_acc[i as usize];
+                acc.0 += m.mbase * var(m.delta);
+                acc.1 += m.mbase;
+            }
+        }
+        if slips {
+            let limit = c.pole_slip_turns * std::f64::consts::TAU;
+            for (d, dev) in devices.iter().enumerate() {
+                let Some(m) = dev.machine_links() else {
+                    continue;
+                };
+                let (true, true, Some(i)) = (
+                    status.device_on[d],
+                    status.bus_live[m.bus],
+                    islands.of_bus[m.bus],
+                ) else {
+                    continue;
+                };
+                let (sum, weight) = self.coi_acc[i as usize];
+                let angle = var(m.delta) - sum / weight;
+                if angle.abs() > limit {
+                    return Some(CollapseCause::PoleSlip {
+                        bus: m.bus_number,
+                        angle,
+                    });
+                }
+            }
+        }
+        None
     }
 
     /// Current time, s.
@@ -205,6 +525,12 @@ impl Simulation {
         F: FnMut(&Simulation) -> bool,
     {
         let h = self.opts.h;
+        if let Some((t, cause)) = &self.watch.collapsed {
+            return Err(SimError::Collapse {
+                t: *t,
+                cause: cause.clone(),
+            });
+        }
         loop {
             let next = self.pending.first().map(|a| a.t).filter(|&t| t <= t_end);
             let stop = next.unwrap_or(t_end);
@@ -220,9 +546,18 @@ impl Simulation {
                 if self.opts.frame_tol.is_infinite() {
                     self.rotate_voltage_slopes(h);
                 }
-                self.integ
-                    .advance_to(&self.dae, &mut self.state, t_next, h)
-                    .map_err(|cause| SimError::Collapse { t: t0, cause })?;
+                let before = self.integ.stats();
+                let stepped = self.integ.advance_to(&self.dae, &mut self.state, t_next, h);
+                if let Err(e) = stepped {
+                    return Err(self.declare(t0, e.into()));
+                }
+                let after = self.integ.stats();
+                let substeps =
+                    (after.steps - before.steps) + (after.rejected_steps - before.rejected_steps);
+                if let Some(cause) = self.check_collapse(substeps) {
+                    let t = self.state.t;
+                    return Err(self.declare(t, cause));
+                }
                 if !observer(self) {
                     return Ok(false);
                 }
@@ -423,15 +758,19 @@ impl Simulation {
             status: self.dae.status().clone(),
             state: self.state.clone(),
             pending: self.pending.clone(),
+            watch: self.watch.clone(),
         }
     }
 
-    /// Restores a snapshot taken from this simulation (or a clone of it). The Jacobian is
-    /// refreshed so the continuation does not depend on what ran in between.
+    /// Restores a snapshot taken from this simulation (or a clone of it), collapse
+    /// detection included. The Ybus is rebuilt from the status and the next factorisation
+    /// chooses its pivots afresh, so the continuation does not depend on what ran in
+    /// between.
     pub fn restore(&mut self, snap: &Snapshot) {
         self.dae.restore_status(&snap.status);
         self.state.clone_from(&snap.state);
         self.pending.clone_from(&snap.pending);
+        self.watch.clone_from(&snap.watch);
         self.integ.invalidate_jacobian();
     }
 
