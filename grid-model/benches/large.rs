@@ -1,4 +1,4 @@
-//! Large cases (issue 8): case39 → case2383wp → case_ACTIVSg2000 → case_ACTIVSg10k, with
+//! Large cases: case39 → case2383wp → case_ACTIVSg2000 → case_ACTIVSg10k, with
 //! dynamics from `grid_model::synth` (built once per case, outside the timed loops).
 //!
 //! - `large_pf/<case>`: AC power flow (Ybus, roles, symbolic and numeric LU, iterations);

@@ -2,7 +2,7 @@
 //! stored solution, flat run, fault, and a small-signal look at the initial point. All
 //! whole-case tests are ignored (seconds in release): run them with
 //! `cargo test --release -p grid-model --test activsg2000 -- --ignored --nocapture`.
-//! `H6_DROP=MODEL,...` drops records; `H6_MACHINES=1` keeps only the machine records.
+//! `ACTIVSG_DROP=MODEL,...` drops records; `ACTIVSG_MACHINES=1` keeps only the machine records.
 
 use std::path::PathBuf;
 
@@ -25,13 +25,13 @@ fn is_machine(m: &str) -> bool {
     matches!(m, "GENROU" | "GENSAL")
 }
 
-/// The case and its DYR data (filtered by `H6_DROP` / `H6_MACHINES`), with a GENCLS for
+/// The case and its DYR data (filtered by `ACTIVSG_DROP` / `ACTIVSG_MACHINES`), with a GENCLS for
 /// every in-service generator without a machine record.
 fn load() -> (Case, DynamicData) {
     let case = read_raw(&dir().join("ACTIVSg2000.RAW")).unwrap();
     let mut data = read_dyr(&dir().join("ACTIVSg2000_dynamics.dyr"), &case).unwrap();
-    let drop = std::env::var("H6_DROP").unwrap_or_default();
-    let machines_only = std::env::var("H6_MACHINES").is_ok_and(|v| v == "1");
+    let drop = std::env::var("ACTIVSG_DROP").unwrap_or_default();
+    let machines_only = std::env::var("ACTIVSG_MACHINES").is_ok_and(|v| v == "1");
     data.records.retain(|r| {
         !drop.split(',').any(|o| o == r.model) && (!machines_only || is_machine(&r.model))
     });
@@ -40,9 +40,9 @@ fn load() -> (Case, DynamicData) {
     (case, data)
 }
 
-/// The initial power flow ([`solve_initial`]); `H6_QLIM=0` forces the one without Q limits.
+/// The initial power flow ([`solve_initial`]); `ACTIVSG_QLIM=0` forces the one without Q limits.
 fn initial_pf(case: &Case) -> PowerFlowSolution {
-    if std::env::var("H6_QLIM").is_ok_and(|v| v == "0") {
+    if std::env::var("ACTIVSG_QLIM").is_ok_and(|v| v == "0") {
         return solve_ac(case, &PfOptions::default()).unwrap();
     }
     solve_initial(case, &PfOptions::default()).unwrap().solution
@@ -225,7 +225,7 @@ fn activsg2000_flat_20s_and_fault() {
         println!("first |Δω| > 1e-6: machine at bus {bus}, t = {t:.3} s");
     }
     println!("flat 20 s: max |Δω| = {:e} ({wall:.2} s)", dw[0]);
-    let fault = std::env::var("H6_FAULT").unwrap_or("fault:1079:1.0:1.1".into());
+    let fault = std::env::var("ACTIVSG_FAULT").unwrap_or("fault:1079:1.0:1.1".into());
     let (dwf, _, wallf) = run(built, &case, &[fault.as_str()], 20.0);
     println!(
         "{fault}, 20 s: max |Δω| = {:e}, over the last 2 s {:e} ({wallf:.2} s)",
@@ -334,7 +334,7 @@ fn activsg2000_small_signal_at_the_initial_point() {
     let (s, u) = (eig.S(), eig.U());
     let mut order: Vec<usize> = (0..a.nrows()).collect();
     order.sort_by(|&i, &j| s[j].re.total_cmp(&s[i].re));
-    let top: usize = std::env::var("H6_TOP")
+    let top: usize = std::env::var("ACTIVSG_TOP")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(8);

@@ -1,4 +1,4 @@
-//! h1's exciters on the single-device test bench: the stabilizer signal `Vs` in IEEET1,
+//! Static and DC exciters on the single-device test bench: the stabilizer signal `Vs` in IEEET1,
 //! IEEEX1 and SEXS, and the ACTIVSg2000 static/DC exciters ESST4B, EXPIC1, ESDC1A, ESDC2A and
 //! SCRX — zero residual at initialisation, step responses against closed forms, non-windup
 //! limits, PSS/E zero rules, parameter errors and exact Jacobians against finite differences.
@@ -703,15 +703,15 @@ fn avr_or_pss(model: &str) -> bool {
         .is_some_and(|m| matches!(m.ctor, Constructor::Exciter(_) | Constructor::Stabilizer(_)))
 }
 
-/// Initialises the TAMU ACTIVSg2000 machines with only h1's exciters attached (every other
-/// controller record dropped; `H1_ONLY=ESST4B,…` keeps some of them, `H1_ONLY=AVR+PSS` every
+/// Initialises the TAMU ACTIVSg2000 machines with only the exciters of this file attached (every other
+/// controller record dropped; `ONLY_MODELS=ESST4B,…` keeps some of them, `ONLY_MODELS=AVR+PSS` every
 /// exciter and stabilizer); generators without a machine record get a GENCLS),
 /// lists the limits widened at initialisation and the records that fail (each removed and the
-/// case rebuilt). Run: `cargo test -p grid-model --test h1_models
+/// case rebuilt). Run: `cargo test -p grid-model --test static_and_dc_exciters
 /// -- --ignored activsg2000 --nocapture`.
 #[test]
 #[ignore = "builds the 2000-bus case repeatedly (seconds in release, minutes in debug)"]
-fn activsg2000_h1_exciters_initialise() {
+fn activsg2000_static_and_dc_exciters_initialise() {
     use grid_model::dynamics::build::{build, BuildError, DynamicOptions};
     use grid_model::io::dyr::read_dyr;
     use grid_model::io::psse_raw::read_raw;
@@ -720,7 +720,7 @@ fn activsg2000_h1_exciters_initialise() {
     let case = read_raw(&dir.join("ACTIVSg2000.RAW")).unwrap();
     let mut data = read_dyr(&dir.join("ACTIVSg2000_dynamics.dyr"), &case).unwrap();
     let mine = ["ESST4B", "EXPIC1", "ESDC1A", "ESDC2A", "SCRX"];
-    let only = std::env::var("H1_ONLY").unwrap_or_default();
+    let only = std::env::var("ONLY_MODELS").unwrap_or_default();
     data.records.retain(|r| {
         matches!(r.model.as_str(), "GENROU" | "GENSAL")
             || (only == "AVR+PSS" && avr_or_pss(&r.model))
@@ -779,12 +779,15 @@ fn activsg2000_h1_exciters_initialise() {
         }
     };
     let n: usize = mine.iter().map(|m| data.of_model(m).count()).sum();
-    println!("{n} h1 exciter records initialise, {} fail", failed.len());
+    println!(
+        "{n} static/DC exciter records initialise, {} fail",
+        failed.len()
+    );
     assert!(failed.is_empty(), "{failed:?}");
     // Flat 20 s at h = 1/120 s. The initial point is exact, so the speeds stay at 1 to
     // rounding for the first second; the print shows how a slow system-wide instability of
-    // this reduced case (no governors, no AVR on the machines whose exciters are not h1's
-    // unless H1_ONLY=AVR+PSS) grows afterwards.
+    // this reduced case (no governors, no AVR on the machines whose exciters are not tested here
+    // unless ONLY_MODELS=AVR+PSS) grows afterwards.
     use grid_model::dynamics::sim::{SimOptions, Simulation};
     let omegas: Vec<Var> = built
         .dae
@@ -820,7 +823,7 @@ fn activsg2000_h1_exciters_initialise() {
 // ------------------------------------------------------------- ESST4B against ANDES 2.0.0
 
 /// IEEE 39 with an ESST4B (or `model`) on every machine instead of its IEEET1
-/// (tests/data/h1/README.md), run through `events` for 5 s with ANDES' torque swing form,
+/// (tests/data/esst4b_esdc2a/README.md), run through `events` for 5 s with ANDES' torque swing form,
 /// compared with ANDES.
 fn ieee39_against_andes(model: &str, dyr: &str, events: &[&str], times: &[f64], reference: &str) {
     use grid_model::dynamics::build::{build, DynamicOptions};
@@ -832,7 +835,7 @@ fn ieee39_against_andes(model: &str, dyr: &str, events: &[&str], times: &[f64], 
     use grid_model::io::psse_raw::read_raw;
     use grid_model::powerflow::{solve_ac, PfOptions};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let data = root.join("tests/data/h1");
+    let data = root.join("tests/data/esst4b_esdc2a");
     let case = read_raw(&root.join("../cases/ieee39/ieee39.raw")).unwrap();
     let dyn_data = read_dyr(&data.join(dyr), &case).unwrap();
     assert_eq!(dyn_data.of_model(model).count(), 10);

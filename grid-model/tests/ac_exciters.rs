@@ -679,7 +679,7 @@ mod substitution {
     }
 }
 
-// ---- EXAC1 against ANDES 2.0.0 (tests/data/h5/README.md) ----
+// ---- EXAC1 against ANDES 2.0.0 (tests/data/exac1/README.md) ----
 
 /// IEEE 39 with an EXAC1 on every machine, run through `events` for 5 s with ANDES' torque
 /// swing form, compared with ANDES: ω, V, δ − δ_COI (`compare`) and Efd at the common instants.
@@ -693,7 +693,7 @@ fn exac1_ieee39_against_andes(dyr: &str, events: &[&str], times: &[f64], referen
     use grid_model::io::psse_raw::read_raw;
     use grid_model::powerflow::{solve_ac, PfOptions};
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let data = root.join("tests/data/h5");
+    let data = root.join("tests/data/exac1");
     let case = read_raw(&root.join("../cases/ieee39/ieee39.raw")).unwrap();
     let dyn_data = read_dyr(&data.join(dyr), &case).unwrap();
     assert_eq!(dyn_data.of_model("EXAC1").count(), 10);
@@ -754,7 +754,7 @@ fn exac1_line_trip_matches_andes() {
 fn exac1_fault_with_limits_out_of_reach_matches_andes() {
     // The rectifier (FEX, up to the sqrt segment), KD·IFD, saturation and rate feedback through
     // a 5-cycle fault; VR limits widened to ±99 (with ±8 VR sits at VRMAX during the fault and
-    // the tools' non-windup realisations part by 2.8e-4 in ω, tests/data/h5/README.md).
+    // the tools' non-windup realisations part by 2.8e-4 in ω, tests/data/exac1/README.md).
     let defd = exac1_ieee39_against_andes(
         "ieee39_exac1_wide_limits.dyr",
         &["fault:16:1.0:1.083"],

@@ -4,8 +4,8 @@
 //! below its 1.03 pu set-point (the RAW's stored solution: QMAX = 52.12 Mvar at 1.0220 pu).
 //! From the stored reactive output it stays in step. See docs/validation.md ("Initial power
 //! flow"). Whole-case tests, ignored (seconds in release):
-//! `cargo test --release -p grid-model --test h14_activsg2000_7414 -- --ignored --nocapture`.
-//! `H14_PIN=1` makes the eigenvalue test start from the stored reactive output too.
+//! `cargo test --release -p grid-model --test activsg2000_unit_7414 -- --ignored --nocapture`.
+//! `PIN_Q=1` makes the eigenvalue test start from the stored reactive output too.
 
 use std::path::PathBuf;
 
@@ -179,7 +179,7 @@ fn state_matrix(built: &BuiltModel) -> faer::Mat<f64> {
 #[ignore = "dense eigenvalues and eigenvector inverse of the 2000-bus state matrix (minutes)"]
 fn modes_with_the_largest_participation_of_7414() {
     use faer::linalg::solvers::DenseSolveCore;
-    let pin = std::env::var("H14_PIN").is_ok_and(|v| v == "1");
+    let pin = std::env::var("PIN_Q").is_ok_and(|v| v == "1");
     let (_, built) = model(pin);
     let labels = labels_at(&built, BUS);
     let a = state_matrix(&built);

@@ -775,7 +775,12 @@ mod ieee39 {
 
     fn model() -> (Case, BuiltModel) {
         let case = read_raw(&repo().join("cases/ieee39/ieee39.raw")).unwrap();
-        let dyn_data = parse_dyr(&dyr_text(), Path::new("h2_ieee39.dyr"), &case).unwrap();
+        let dyn_data = parse_dyr(
+            &dyr_text(),
+            Path::new("ieee39_ggov1_hygov_ieeest.dyr"),
+            &case,
+        )
+        .unwrap();
         let count = |m: &str| dyn_data.records.iter().filter(|r| r.model == m).count();
         assert_eq!(
             (count("GGOV1"), count("HYGOV"), count("IEEEST")),
@@ -836,8 +841,10 @@ mod ieee39 {
         sim.run_recording(10.0, &mut traj).unwrap();
         let dw = max_dw(&traj);
         if let Ok(dir) = std::env::var("GRIDSWITCH_TRAJ_DIR") {
-            let mut f =
-                std::fs::File::create(Path::new(&dir).join("h2_ieee39_fault16.csv")).unwrap();
+            let mut f = std::fs::File::create(
+                Path::new(&dir).join("ieee39_ggov1_hygov_ieeest_fault16.csv"),
+            )
+            .unwrap();
             traj.write_csv(&mut f).unwrap();
         }
         assert!(dw > 1e-4 && dw < 0.02, "fault: max |Δω| = {dw:e}");
@@ -871,12 +878,12 @@ mod ieee39 {
 /// machine record get a GENCLS; records of other models that fail to initialise are dropped
 /// and listed): every GGOV1, HYGOV and IEEEST initialises (widened limits are listed), the DAE
 /// residual at the start is zero, and a flat 20 s at h = 1/120 s keeps max |Δω| < 1e-6 (the
-/// issue's acceptance check; it exercises every model in the case, not only h2's).
-/// `H2_DROP=MODEL,...` removes those records first. Run: `cargo test --release -p grid-model
-/// --test h2_models -- --ignored activsg2000 --nocapture`.
+/// issue's acceptance check; it exercises every model in the case, not only GGOV1, HYGOV and IEEEST).
+/// `DROP_MODELS=MODEL,...` removes those records first. Run: `cargo test --release -p grid-model
+/// --test governors_and_stabilizer -- --ignored activsg2000 --nocapture`.
 #[test]
 #[ignore = "builds and runs the 2000-bus case (seconds in release, minutes in debug)"]
-fn activsg2000_h2_controllers_initialise_and_stay_flat() {
+fn activsg2000_governors_and_stabilizers_initialise_and_stay_flat() {
     use dae_solver::DaeProblem;
     use grid_model::dynamics::build::{build, BuildError, DynamicOptions};
     use grid_model::dynamics::sim::{SimOptions, Simulation};
@@ -887,8 +894,8 @@ fn activsg2000_h2_controllers_initialise_and_stay_flat() {
     let case = read_raw(&dir.join("ACTIVSg2000.RAW")).unwrap();
     let mut data = read_dyr(&dir.join("ACTIVSg2000_dynamics.dyr"), &case).unwrap();
     let mine = ["GGOV1", "HYGOV", "IEEEST"];
-    // H2_DROP=MODEL,...: drop these records (e.g. to see the case without h2's models).
-    let drop = std::env::var("H2_DROP").unwrap_or_default();
+    // DROP_MODELS=MODEL,...: drop these records (e.g. to see the case without these models).
+    let drop = std::env::var("DROP_MODELS").unwrap_or_default();
     data.records
         .retain(|r| !drop.split(',').any(|o| o == r.model));
     // Generators without a machine record get the builder's REGCA1 stand-in
@@ -897,7 +904,7 @@ fn activsg2000_h2_controllers_initialise_and_stay_flat() {
         .unwrap()
         .solution;
     // Records of other models that fail to initialise are dropped (listed) and the case
-    // rebuilt; h2's must all initialise.
+    // rebuilt; GGOV1, HYGOV and IEEEST must all initialise.
     let opts = DynamicOptions::default();
     let built = loop {
         match build(&case, &data, &pf, &opts) {
