@@ -556,27 +556,75 @@ fn invalid_parameters_name_the_field() {
     );
 }
 
-#[test]
-fn operating_points_outside_limits_are_init_errors() {
+/// Initialises `dev` (an exciter at `Efd0 = efd0` when `pm0 = 0`, else a governor at
+/// `Pm0 = pm0`) beyond its limit `name` and checks PowerWorld's rule:
+/// the limit moves to the initial value (one note naming it), the residual is zero, and the
+/// device stays at rest.
+fn moved_limit(dev: Box<dyn Device>, efd0: f64, pm0: f64, name: &str) {
     let m = machine();
+    let mut b = TestBench::new(dev);
+    if pm0 == 0.0 {
+        b.set(m.efd, efd0);
+        b.prescribe(bus_vr(0), |_| 1.0);
+        b.prescribe(bus_vi(0), |_| 0.0);
+    } else {
+        b.set(m.pm, pm0);
+        b.prescribe(m.omega, |_| 1.0);
+    }
+    b.init().unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(b.own_residual_norm() < 1e-12, "{name}: not at rest");
+    let notes = b.device().warnings().to_vec();
+    assert_eq!(notes.len(), 1, "{notes:?}");
+    assert!(notes[0].contains(&format!("{name} = ")), "{}", notes[0]);
+    assert!(notes[0].contains("set to it"), "{}", notes[0]);
+    let x0: Vec<f64> = (0..b.device().state_names().len())
+        .map(|i| b.state(i))
+        .collect();
+    b.run(1.0, 1e-2, |_| {});
+    for (i, x) in x0.iter().enumerate() {
+        assert!((b.state(i) - x).abs() < 1e-10, "{name}: state {i} moved");
+    }
+}
+
+#[test]
+fn operating_points_outside_limits_move_the_limit_with_a_note() {
+    let m = machine();
+    // TGOV1: Pm0 = 1.2 > VMAX = 1.
     let p = tgov1::Params::from_cons(&[0.05, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0]).unwrap();
-    let mut b = TestBench::new(Box::new(tgov1::Tgov1::new(p, &m, PLACE)));
-    b.set(m.pm, 1.2);
-    assert!(b.init().is_err());
-    // IEEET1 with KE = 1: VR0 = Efd0 = 3 > VRMAX = 2.
+    moved_limit(Box::new(tgov1::Tgov1::new(p, &m, PLACE)), 0.0, 1.2, "VMAX");
+    // IEEET1 with KE = 1: VR0 = Efd0 = 3 > VRMAX = 2 (was "VR0 = 3 outside [VRMIN, VRMAX]").
     let cons = [
         0.0, 50.0, 0.05, 2.0, -2.0, 1.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
     ];
     let p = ieeet1::Params::from_cons(&cons).unwrap();
-    let mut b = TestBench::new(Box::new(ieeet1::Ieeet1::new(p, &m, PLACE)));
-    b.set(m.efd, 3.0);
-    b.set(bus_vr(0), 1.0);
-    let e = b.init().unwrap_err();
-    assert!(e.message.contains("VR0"), "{e}");
+    let dev = ieeet1::Ieeet1::new(p, &m, PLACE);
+    moved_limit(Box::new(dev.clone()), 3.0, 0.0, "VRMAX");
+    // Below VRMIN: Efd0 = −3.
+    moved_limit(Box::new(dev), -3.0, 0.0, "VRMIN");
+    // IEEEX1 (DC1 layout): VR0 = Efd0 = 3 > VRMAX = 2.
+    let cons = [
+        0.0, 50.0, 0.05, 0.0, 0.0, 2.0, -2.0, 1.0, 0.5, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+    ];
+    let p = ieeex1::Params::from_cons(&cons).unwrap();
+    moved_limit(
+        Box::new(ieeex1::Ieeex1::new(p, &m, PLACE)),
+        3.0,
+        0.0,
+        "VRMAX",
+    );
+    // SEXS with and without the TE lag: Efd0 = 6 > EMAX = 5.
+    for te in [0.1, 0.0] {
+        let p = sexs::Params::from_cons(&[0.1, 10.0, 100.0, te, 0.0, 5.0]).unwrap();
+        moved_limit(Box::new(sexs::Sexs::new(p, &m, PLACE)), 6.0, 0.0, "EMAX");
+    }
+    // IEEEG2: Pm0 = −0.1 < PMIN = 0.
     let p = ieeeg2::Params::from_cons(&PAPER_IEEEG2).unwrap();
-    let mut b = TestBench::new(Box::new(ieeeg2::Ieeeg2::new(p, &m, PLACE)));
-    b.set(m.pm, -0.1);
-    assert!(b.init().is_err());
+    moved_limit(
+        Box::new(ieeeg2::Ieeeg2::new(p, &m, PLACE)),
+        0.0,
+        -0.1,
+        "PMIN",
+    );
 }
 
 #[test]

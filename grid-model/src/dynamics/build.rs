@@ -92,6 +92,9 @@ struct Builder<'a> {
     n_x: usize,
     n_y: usize,
     warnings: Vec<String>,
+    /// Per device: the record it was built from (`file:line: MODEL at bus B id ID`), which
+    /// prefixes its build notes.
+    origins: Vec<Option<String>>,
 }
 
 /// Builds the grid DAE for `case` with the models of `dyn_data`, initialised at `pf`.
@@ -120,6 +123,7 @@ pub fn build(
         n_x: 0,
         n_y: 2 * n_bus,
         warnings: Vec::new(),
+        origins: Vec::new(),
     };
     let subs = match opts.substitute {
         true => substitute::substitutes(dyn_data, case),
@@ -152,6 +156,7 @@ pub fn build(
         n_x,
         n_y,
         mut warnings,
+        origins,
         ..
     } = b;
 
@@ -195,11 +200,13 @@ pub fn build(
         }
     }
     let (x0, y0) = initialise(&mut dae, pf)?;
-    warnings.extend(
-        dae.devices_mut()
-            .iter()
-            .flat_map(|d| d.warnings().iter().cloned()),
-    );
+    for (d, origin) in dae.devices_mut().iter().zip(&origins) {
+        warnings.extend(
+            d.warnings()
+                .iter()
+                .map(|w| located(origin.as_deref(), d.model(), w)),
+        );
+    }
     Ok(BuiltModel {
         dae,
         x0,
@@ -216,7 +223,17 @@ impl Builder<'_> {
         }
     }
 
-    fn push(&mut self, dev: Box<dyn Device>) -> usize {
+    fn push(&mut self, dev: Box<dyn Device>, rec: Option<&DyrRecord>) -> usize {
+        self.origins.push(rec.map(|r| {
+            format!(
+                "{}:{}: {} at bus {} id {}",
+                r.file.display(),
+                r.line,
+                r.model,
+                r.bus,
+                r.id
+            )
+        }));
         self.n_x += dev.state_names().len();
         self.n_y += dev.algeb_names().len();
         self.devices.push(dev);
@@ -259,7 +276,7 @@ impl Builder<'_> {
                 input.swing = opts.swing;
                 input.outputs = self.needs_outputs[g];
                 let dev = make(&rec.values, input, self.place()).map_err(param_err)?;
-                let d = self.push(dev);
+                let d = self.push(dev, Some(rec));
                 self.machine_of_gen[g] = Some(d);
             }
             Constructor::Exciter(make)
@@ -282,7 +299,7 @@ impl Builder<'_> {
                 let lp = self.second_machine(rec)?;
                 let dev =
                     make(&rec.values, &links, lp.as_ref(), self.place()).map_err(param_err)?;
-                let d = self.push(dev);
+                let d = self.push(dev, Some(rec));
                 self.dependents[m].push(d);
                 if let Some(lp) = lp {
                     if let Some(m2) = self.machine_of_gen[lp.generator] {
@@ -366,13 +383,27 @@ impl Builder<'_> {
                     })?;
                     load_y.push((l.bus, c64::new(c.yp, -c.yq)));
                     if l.in_service && [c.p, c.q, c.ip, c.iq].iter().any(|v| *v != 0.0) {
-                        zip[k] = Some(self.push(Box::new(ZipLoad::new(l.bus, &c, conv.pqbrak))));
+                        zip[k] =
+                            Some(self.push(Box::new(ZipLoad::new(l.bus, &c, conv.pqbrak)), None));
                     }
                 }
             }
         }
         Ok((load_y, zip))
     }
+}
+
+/// A device's build note with the record it came from: `origin: note`, where a note's own
+/// `MODEL at bus … :` prefix is replaced by `origin` (which adds file, line and ID).
+fn located(origin: Option<&str>, model: &str, note: &str) -> String {
+    let Some(origin) = origin else {
+        return note.to_string();
+    };
+    let text = match note.split_once(": ") {
+        Some((who, rest)) if who.starts_with(model) => rest,
+        _ => note,
+    };
+    format!("{origin}: {text}")
 }
 
 /// Sets bus voltages from the power flow and initialises every device in order.

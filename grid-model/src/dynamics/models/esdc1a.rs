@@ -37,7 +37,6 @@ impl Params {
     pub fn from_cons(cons: &[f64]) -> Result<Params, ParamError> {
         let mut data = DcExciterData::from_dc1_cons("ESDC1A", cons)?;
         data.efd_floor = true;
-        data.widen_limits = true;
         Ok(Params { data })
     }
 }

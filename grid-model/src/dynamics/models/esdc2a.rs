@@ -38,7 +38,6 @@ impl Params {
     pub fn from_cons(cons: &[f64]) -> Result<Params, ParamError> {
         let mut data = DcExciterData::from_dc1_cons("ESDC2A", cons)?;
         data.efd_floor = true;
-        data.widen_limits = true;
         data.vt_scaled_limits = true;
         Ok(Params { data })
     }

@@ -10,7 +10,7 @@ use std::sync::OnceLock;
 
 use super::blocks::{
     clamp, expect_len, finite, governor_ports, init_error, lag_rate, lead_lag_out, non_negative,
-    StateLayout,
+    widen, StateLayout,
 };
 use crate::dynamics::{
     Device, InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement, Ports, Var,
@@ -95,6 +95,8 @@ pub struct Ieeeg2 {
     ports: Ports,
     po: f64,
     pm0: f64,
+    /// Limits moved at initialisation (PowerWorld's rule), for the build warnings.
+    notes: Vec<String>,
 }
 
 impl Ieeeg2 {
@@ -111,6 +113,7 @@ impl Ieeeg2 {
             ports: governor_ports(layout.len(), machine, None, place),
             po: 0.0,
             pm0: 0.0,
+            notes: Vec::new(),
         }
     }
     /// Local state index of a slot, `None` when bypassed.
@@ -151,6 +154,9 @@ impl Device for Ieeeg2 {
     }
     fn limits(&self) -> &[LocalLimit] {
         &[]
+    }
+    fn warnings(&self) -> &[String] {
+        &self.notes
     }
 
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
@@ -235,19 +241,24 @@ impl Device for Ieeeg2 {
         row(n, &g_pm);
     }
 
+    /// `Po = Pm0`, every state at its steady value. A `Pm0` outside `[PMIN, PMAX]` moves the
+    /// violated limit to it, with a note (PowerWorld's rule).
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         let m = self.machine;
         let pm0 = vars.get(m.pm);
-        if !(pm0 >= self.p.pmin && pm0 <= self.p.pmax) {
-            return Err(init_error(
-                "IEEEG2",
-                &m,
-                format!(
-                    "Pm0 = {pm0} outside [PMIN, PMAX] = [{}, {}]",
-                    self.p.pmin, self.p.pmax
-                ),
-            ));
+        if !pm0.is_finite() {
+            return Err(init_error("IEEEG2", &m, format!("Pm0 = {pm0}")));
         }
+        self.notes.clear();
+        let who = format!("IEEEG2 at bus {} (gen#{})", m.bus_number, m.generator);
+        let names = ("PMIN", "PMAX");
+        (self.p.pmin, self.p.pmax) = widen(
+            &mut self.notes,
+            &who,
+            names,
+            pm0,
+            (self.p.pmin, self.p.pmax),
+        );
         self.po = pm0;
         self.pm0 = pm0;
         if let Some(&Var::X(x0)) = self.ports.inputs.first() {

@@ -78,7 +78,6 @@ impl Params {
             vrmax_computed: false,
             efd_floor: false,
             vt_scaled_limits: false,
-            widen_limits: false,
         }
         .apply_zero_rules()?;
         Ok(Params {
@@ -116,7 +115,6 @@ impl Params {
             vrmax_computed: self.vrmax_computed,
             efd_floor: false,
             vt_scaled_limits: false,
-            widen_limits: false,
         }
     }
 }

@@ -85,7 +85,6 @@ impl Params {
             vrmax_computed: false,
             efd_floor: false,
             vt_scaled_limits: false,
-            widen_limits: false,
         }
         .apply_zero_rules()?;
         Ok(Params {
@@ -125,7 +124,6 @@ impl Params {
             vrmax_computed: self.vrmax_computed,
             efd_floor: false,
             vt_scaled_limits: false,
-            widen_limits: false,
         }
     }
 }

@@ -13,7 +13,7 @@ use std::sync::OnceLock;
 use super::blocks::dc_exciter::magnitude;
 use super::blocks::dual::{dual_jacobian, sclamp};
 use super::blocks::{
-    exciter_ports, expect_len, finite, init_error, non_negative, positive, StateLayout,
+    exciter_ports, expect_len, finite, init_error, non_negative, positive, widen, StateLayout,
 };
 use super::genrou::Scalar;
 use crate::dynamics::{
@@ -80,6 +80,8 @@ pub struct Sexs {
     vs: Option<usize>,
     vref: f64,
     efd0: f64,
+    /// Limits moved at initialisation (PowerWorld's rule), for the build warnings.
+    notes: Vec<String>,
 }
 
 impl Sexs {
@@ -109,6 +111,7 @@ impl Sexs {
             vs,
             vref: 0.0,
             efd0: 0.0,
+            notes: Vec::new(),
         }
     }
     /// Local state index of a slot, `None` when bypassed.
@@ -158,6 +161,9 @@ impl Device for Sexs {
     fn limits(&self) -> &[LocalLimit] {
         &self.limits
     }
+    fn warnings(&self) -> &[String] {
+        &self.notes
+    }
 
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
         self.residual(inputs, outputs);
@@ -168,20 +174,31 @@ impl Device for Sexs {
         dual_jacobian(inputs, n_out, jac, |z, out| self.residual(z, out));
     }
 
-    /// psse-models.md §6c: `xl = Efd0/K`, `Vref = Ec0 + Efd0/K`, `Efd = Efd0`.
+    /// psse-models.md §6c: `xl = Efd0/K`, `Vref = Ec0 + Efd0/K`, `Efd = Efd0`. An `Efd0`
+    /// outside `[EMIN, EMAX]` moves the violated limit to it, with a note (PowerWorld's rule).
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         let m = self.machine;
         let efd0 = vars.get(m.efd);
         let ec0 = vars.get(bus_vr(m.bus)).hypot(vars.get(bus_vi(m.bus)));
-        if !(efd0 >= self.p.emin && efd0 <= self.p.emax && ec0.is_finite()) {
+        if !(efd0.is_finite() && ec0.is_finite()) {
             return Err(init_error(
                 "SEXS",
                 &m,
-                format!(
-                    "Efd0 = {efd0} outside [EMIN, EMAX] = [{}, {}]",
-                    self.p.emin, self.p.emax
-                ),
+                format!("non-finite Efd0 {efd0} or Ec0 {ec0}"),
             ));
+        }
+        self.notes.clear();
+        let who = format!("SEXS at bus {} (gen#{})", m.bus_number, m.generator);
+        let names = ("EMIN", "EMAX");
+        (self.p.emin, self.p.emax) = widen(
+            &mut self.notes,
+            &who,
+            names,
+            efd0,
+            (self.p.emin, self.p.emax),
+        );
+        for l in &mut self.limits {
+            (l.lo, l.hi) = (self.p.emin, self.p.emax);
         }
         let vs0 = match (self.vs, m.outputs) {
             (Some(_), Some(o)) => vars.get(o.vs),

@@ -9,7 +9,7 @@ use std::sync::OnceLock;
 
 use super::blocks::{
     clamp, expect_len, finite, governor_ports, init_error, lag_rate, lead_lag_out, non_negative,
-    positive, StateLayout,
+    positive, widen, StateLayout,
 };
 use crate::dynamics::{
     Device, InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement, Ports, Var,
@@ -81,6 +81,8 @@ pub struct Tgov1 {
     limits: Vec<LocalLimit>,
     pref: f64,
     pm0: f64,
+    /// Limits moved at initialisation (PowerWorld's rule), for the build warnings.
+    notes: Vec<String>,
 }
 
 impl Tgov1 {
@@ -104,6 +106,7 @@ impl Tgov1 {
             limits,
             pref: 0.0,
             pm0: 0.0,
+            notes: Vec::new(),
         }
     }
     /// Local state index of a slot, `None` when bypassed.
@@ -132,6 +135,9 @@ impl Device for Tgov1 {
     }
     fn limits(&self) -> &[LocalLimit] {
         &self.limits
+    }
+    fn warnings(&self) -> &[String] {
+        &self.notes
     }
 
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
@@ -193,19 +199,26 @@ impl Device for Tgov1 {
         jac[n * n_in + n] -= p.dt;
     }
 
-    /// psse-models.md §7c: `Pv = x = Pm0`, `Pref = R·Pm0`, `VMIN ≤ Pm0 ≤ VMAX`.
+    /// psse-models.md §7c: `Pv = x = Pm0`, `Pref = R·Pm0`. A `Pm0` outside `[VMIN, VMAX]`
+    /// moves the violated limit to it, with a note (PowerWorld's rule).
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         let m = self.machine;
         let pm0 = vars.get(m.pm);
-        if !(pm0 >= self.p.vmin && pm0 <= self.p.vmax) {
-            return Err(init_error(
-                "TGOV1",
-                &m,
-                format!(
-                    "Pm0 = {pm0} outside [VMIN, VMAX] = [{}, {}]",
-                    self.p.vmin, self.p.vmax
-                ),
-            ));
+        if !pm0.is_finite() {
+            return Err(init_error("TGOV1", &m, format!("Pm0 = {pm0}")));
+        }
+        self.notes.clear();
+        let who = format!("TGOV1 at bus {} (gen#{})", m.bus_number, m.generator);
+        let names = ("VMIN", "VMAX");
+        (self.p.vmin, self.p.vmax) = widen(
+            &mut self.notes,
+            &who,
+            names,
+            pm0,
+            (self.p.vmin, self.p.vmax),
+        );
+        for l in &mut self.limits {
+            (l.lo, l.hi) = (self.p.vmin, self.p.vmax);
         }
         self.pm0 = pm0;
         self.pref = self.p.r * pm0;

@@ -65,9 +65,6 @@ pub struct DcExciterData {
     pub efd_floor: bool,
     /// `VR` limits are `Et·VRMIN`, `Et·VRMAX` with `Et` the terminal voltage (ESDC2A).
     pub vt_scaled_limits: bool,
-    /// An initial `VR0` beyond `[VRMIN, VRMAX]` widens the limit (with a note) instead of
-    /// failing (ESDC1A, ESDC2A; IEEET1 and IEEEX1 fail).
-    pub widen_limits: bool,
 }
 
 impl DcExciterData {
@@ -94,7 +91,6 @@ impl DcExciterData {
             vrmax_computed: false,
             efd_floor: false,
             vt_scaled_limits: false,
-            widen_limits: false,
         }
         .apply_zero_rules()
     }
@@ -318,8 +314,8 @@ impl DcExciter {
     }
 
     /// Initialisation (psse-models.md §4c): `KE` rule, `xf = Efd0`,
-    /// `VR0 = (KE + SE(Efd0))·Efd0`, `Vref = Ec0 − Vs0 + VR0/KA`. `VR0` outside the limits
-    /// is an error, or widens them (with a note) when [`DcExciterData::widen_limits`].
+    /// `VR0 = (KE + SE(Efd0))·Efd0`, `Vref = Ec0 − Vs0 + VR0/KA`. A `VR0` outside
+    /// `[VRMIN, VRMAX]` moves the violated limit to it, with a note (PowerWorld's rule).
     pub fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         let d = self.data;
         let m = self.machine;
@@ -354,7 +350,7 @@ impl DcExciter {
         let scale = if d.vt_scaled_limits { ec0 } else { 1.0 };
         self.notes.clear();
         self.vr_lim = (d.vrmin, d.vrmax);
-        if d.widen_limits && scale > 0.0 {
+        if scale > 0.0 {
             let who = format!(
                 "{} at bus {} (gen#{})",
                 self.model, m.bus_number, m.generator

@@ -16,6 +16,7 @@ mod validate;
 
 pub use ac_exciter::{AcExciter, AcExciterData, Regulator};
 pub use dc_exciter::{DcExciter, DcExciterData};
+pub use exciter_io::widen;
 pub use layout::StateLayout;
 pub use linear::{clamp, lag_rate, lead_lag_out, washout_out};
 pub use ports::{exciter_ports, governor_ports, init_error};
