@@ -30,6 +30,15 @@ pub enum GridError {
         /// External number of the bus with the largest mismatch.
         worst_bus: u32,
     },
+    /// No bus is energised: no island has an in-service generator (a power flow needs one
+    /// per island, on the swing bus or chosen as it).
+    #[error("no in-service generator or swing bus: {buses} buses, {in_service} in-service generators on live buses; nothing to solve")]
+    NoGeneration {
+        /// Buses in the case.
+        buses: usize,
+        /// In-service generators on live buses (0 here).
+        in_service: usize,
+    },
     /// A sparse factorisation failed (singular Jacobian or Ybus).
     #[error("singular matrix in {context}")]
     Singular {

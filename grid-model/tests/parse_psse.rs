@@ -517,3 +517,45 @@ proptest! {
         }
     }
 }
+
+/// `Q` (end of data) inside the bus section: the file is read as ending there, with a
+/// warning naming file and line, and the power flow of what is left is an error (no
+/// generator), not a "converged" one-bus case at Vm = 0.
+#[test]
+fn q_inside_the_bus_section_warns_and_the_power_flow_refuses() {
+    use grid_model::powerflow::{solve_ac, PfOptions};
+    use grid_model::GridError;
+    let text = std::fs::read_to_string(data("bad/ok_base.raw")).unwrap();
+    let cut = text.replacen("2,'TWO'", "Q\n2,'TWO'", 1);
+    let c = parse_raw(&cut, Path::new("cut.raw")).unwrap();
+    assert_eq!(c.buses.len(), 1);
+    let w = c
+        .warnings
+        .iter()
+        .find(|w| w.starts_with("cut.raw:5: Q (end of data) inside the bus section"))
+        .unwrap_or_else(|| panic!("{:?}", c.warnings));
+    assert!(w.contains("generator, branch sections are not read"), "{w}");
+    let e = solve_ac(&c, &PfOptions::default()).unwrap_err();
+    assert!(matches!(e, GridError::NoGeneration { .. }), "{e}");
+    // Inside the generator section: the branch section is missing.
+    let cut = text.replacen("2,'1 ',50.0", "Q\n2,'1 ',50.0", 1);
+    let c = parse_raw(&cut, Path::new("cut.raw")).unwrap();
+    assert!(
+        c.warnings
+            .iter()
+            .any(|w| w.contains("inside the generator section; the branch section is not read")),
+        "{:?}",
+        c.warnings
+    );
+    // After the branch section (an early but complete network): no warning.
+    let cut = text.replacen("2,3,0,'1 '", "Q\n2,3,0,'1 '", 1);
+    let c = parse_raw(&cut, Path::new("cut.raw")).unwrap();
+    assert!(
+        c.warnings.iter().all(|w| !w.contains("end of data")),
+        "{:?}",
+        c.warnings
+    );
+    // The complete file: no warning.
+    let c = parse_raw(&text, Path::new("ok.raw")).unwrap();
+    assert!(c.warnings.iter().all(|w| !w.contains("end of data")));
+}

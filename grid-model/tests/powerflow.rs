@@ -433,3 +433,50 @@ fn dc_power_flow_balances_and_tracks_ac() {
         assert!((f.s_from.re - dc.p_from[k]).abs() < 0.5, "branch {k}");
     }
 }
+
+/// No in-service generator anywhere (or only on dead buses): a typed error, not a "solution"
+/// with every bus at Vm = 0. An island without generation next to one with it is still
+/// de-energised and reported, as switching studies need.
+#[test]
+fn a_network_without_an_in_service_generator_is_an_error() {
+    let mut c = load("case9");
+    for g in &mut c.generators {
+        g.in_service = false;
+    }
+    let e = solve_ac(&c, &PfOptions::default()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            GridError::NoGeneration {
+                buses: 9,
+                in_service: 0
+            }
+        ),
+        "{e}"
+    );
+    assert!(
+        e.to_string()
+            .contains("no in-service generator or swing bus"),
+        "{e}"
+    );
+    // A one-bus case (a RAW file cut short by Q): same error.
+    let mut one = load("case9");
+    one.buses.truncate(1);
+    one.branches.clear();
+    one.generators.clear();
+    one.loads.clear();
+    one.shunts.clear();
+    assert!(matches!(
+        solve_ac(&one, &PfOptions::default()),
+        Err(GridError::NoGeneration { buses: 1, .. })
+    ));
+    // Generators only on an isolated bus (IDE 4) count as dead.
+    let mut c = load("case9");
+    for g in c.generators.clone() {
+        c.buses[g.bus].kind = grid_model::BusType::Isolated;
+    }
+    assert!(matches!(
+        solve_ac(&c, &PfOptions::default()),
+        Err(GridError::NoGeneration { .. })
+    ));
+}

@@ -302,6 +302,8 @@ struct Parser<'a> {
     /// Bus types by index (IDE as read), for generator status.
     ide: Vec<BusType>,
     quit: bool,
+    /// Where `Q` (end of data) was read inside a section: line and section.
+    quit_at: Option<(usize, Section)>,
     xfmr3: Vec<PendingStar>,
     gsu: Vec<String>,
     gen_off_bus: Vec<String>,
@@ -338,6 +340,7 @@ impl<'a> Parser<'a> {
             case: Case::new(name, 100.0),
             ide: Vec::new(),
             quit: false,
+            quit_at: None,
             xfmr3: Vec::new(),
             gsu: Vec::new(),
             gen_off_bus: Vec::new(),
@@ -355,6 +358,7 @@ impl<'a> Parser<'a> {
             }
             self.section(sec)?;
         }
+        self.early_end();
         if !self.quit {
             let rest = self.lines[self.pos..]
                 .iter()
@@ -372,6 +376,37 @@ impl<'a> Parser<'a> {
             }
         }
         self.finish()
+    }
+
+    /// A warning when `Q` ended the data before the generator and branch sections were
+    /// complete: the rest of the network is missing, which a power flow alone would not show.
+    fn early_end(&mut self) {
+        let Some((line, sec)) = self.quit_at else {
+            return;
+        };
+        let order = Section::order(self.rev);
+        let at = order.iter().position(|s| *s == sec).unwrap_or(0);
+        let Some(branch) = order.iter().position(|s| *s == Section::Branch) else {
+            return;
+        };
+        if at > branch {
+            return;
+        }
+        let unread: Vec<&str> = order[at + 1..=branch].iter().map(|s| s.name()).collect();
+        let unread = match unread.len() {
+            0 => String::new(),
+            1 => format!("; the {} section is not read", unread[0]),
+            _ => format!("; the {} sections are not read", unread.join(", ")),
+        };
+        self.case.warnings.push(format!(
+            "{}:{line}: Q (end of data) inside the {} section{unread} \
+             ({} buses, {} generators, {} branches read)",
+            self.ctx.file.display(),
+            sec.name(),
+            self.case.buses.len(),
+            self.case.generators.len(),
+            self.case.branches.len(),
+        ));
     }
 
     fn next_line(&mut self) -> Option<(usize, &'a str)> {
@@ -485,6 +520,7 @@ impl<'a> Parser<'a> {
                 Some(&"0") => return Ok(None),
                 Some(t) if t.eq_ignore_ascii_case("Q") => {
                     self.quit = true;
+                    self.quit_at = Some((line, sec));
                     return Ok(None);
                 }
                 _ => {

@@ -113,6 +113,12 @@ pub fn solve_ac_with(
         return Err(GridError::InvalidCase("no buses".into()));
     }
     let mut data = BusData::new(case, ybus, topo);
+    if !data.role.contains(&BusRole::Slack) {
+        return Err(GridError::NoGeneration {
+            buses: case.buses.len(),
+            in_service: data.gen_on.iter().filter(|on| **on).count(),
+        });
+    }
     let (mut vm, mut va) = initial_voltage(case, &data, opts.flat_start);
     let order = bus_order(ybus);
     let mut solver = NewtonSolver::new(ybus, &data.role, &order, opts)?;
