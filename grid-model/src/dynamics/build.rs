@@ -271,6 +271,31 @@ impl Builder<'_> {
                         .error("ID", "a second machine model for this generator")
                         .into());
                 }
+                // Non-physical case data would only show later as a controller's
+                // "initial value outside its limits" (MBASE < 0 flips every per-unit power).
+                if !(gen.mbase.is_finite() && gen.mbase > 0.0) {
+                    return Err(rec
+                        .error(
+                            "MBASE",
+                            format!(
+                                "the case gives generator {} at bus {} MBASE = {} MVA: a machine base must be positive",
+                                rec.id, rec.bus, gen.mbase
+                            ),
+                        )
+                        .into());
+                }
+                let v = pf.vm[gen.bus];
+                if !(pf.pg[g].is_finite() && pf.qg[g].is_finite() && v.is_finite() && v > 0.0) {
+                    return Err(rec
+                        .error(
+                            "IBUS",
+                            format!(
+                                "the power flow gives this generator P = {}, Q = {} at Vm = {v}: no operating point to start from",
+                                pf.pg[g], pf.qg[g]
+                            ),
+                        )
+                        .into());
+                }
                 let mut input = MachineInput::from_case(self.case, g, pf.pg[g], pf.qg[g])
                     .ok_or_else(|| rec.error("IBUS", "generator index out of range"))?;
                 input.swing = opts.swing;

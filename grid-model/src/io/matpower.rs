@@ -13,7 +13,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use super::ParseError;
+use super::{zero_impedance_warning, ParseError, THRSHZ};
 use crate::case::{Area, Branch, BranchKind, Bus, BusType, Case, Generator, Load, Shunt};
 
 /// Reads a MATPOWER `.m` case file.
@@ -422,6 +422,24 @@ impl RowReader<'_, '_> {
         })
     }
 
+    /// A number that must be finite: `Inf` is accepted only for limits (QMAX, PMAX, RATE_A, …).
+    fn fin(&self, col: usize) -> Result<f64, ParseError> {
+        let v = self.num(col)?;
+        if v.is_finite() {
+            return Ok(v);
+        }
+        let field = format!("{}.{}", self.table, self.cols[col]);
+        Err(err(
+            self.file,
+            self.row.cells[col].line,
+            &field,
+            format!(
+                "expected a finite number, found `{}`",
+                self.row.cells[col].text
+            ),
+        ))
+    }
+
     fn int(&self, col: usize) -> Result<i64, ParseError> {
         let v = self.num(col)?;
         if v.fract() != 0.0 || !v.is_finite() || v.abs() > 4.0e9 {
@@ -593,15 +611,15 @@ fn read_buses(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), P
             number,
             name: String::new(),
             kind,
-            base_kv: r.num(9)?,
-            vm: r.num(7)?,
-            va_deg: r.num(8)?,
+            base_kv: r.fin(9)?,
+            vm: r.fin(7)?,
+            va_deg: r.fin(8)?,
             area,
             zone: u32::try_from(r.int(10)?).unwrap_or(0),
             vmax: r.num(11)?,
             vmin: r.num(12)?,
         });
-        let (pd, qd, gs, bs) = (r.num(2)?, r.num(3)?, r.num(4)?, r.num(5)?);
+        let (pd, qd, gs, bs) = (r.fin(2)?, r.fin(3)?, r.fin(4)?, r.fin(5)?);
         if pd != 0.0 || qd != 0.0 {
             case.loads.push(Load {
                 bus: idx,
@@ -655,6 +673,7 @@ fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), Pa
     let rows = matrix(fields, "gen", &GEN_COLS, file)?;
     let base = case.base_mva;
     let mut per_bus: HashMap<usize, usize> = HashMap::new();
+    let mut dead = Vec::new();
     for row in rows {
         let r = RowReader {
             file,
@@ -665,16 +684,31 @@ fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), Pa
         let bus = lookup_bus(case, &r, 0)?;
         let count = per_bus.entry(bus).or_insert(0);
         *count += 1;
-        let mbase = r.num(6)?;
+        // MBASE 0 is MATPOWER's "use baseMVA"; a negative machine base is an error.
+        let mbase = r.fin(6)?;
+        if mbase < 0.0 {
+            return Err(err(
+                file,
+                r.row.cells[6].line,
+                "gen.MBASE",
+                format!("expected a positive machine base in MVA (0 = baseMVA), found {mbase}"),
+            ));
+        }
+        // A machine on an isolated (type 4) bus is out of service, as PSS/E treats it.
+        let mut in_service = r.status(7)?;
+        if in_service && case.buses[bus].kind == BusType::Isolated {
+            in_service = false;
+            dead.push(format!("{}/{count}", case.buses[bus].number));
+        }
         case.generators.push(Generator {
             bus,
             id: count.to_string(),
-            in_service: r.status(7)?,
-            pg: r.num(1)? / base,
-            qg: r.num(2)? / base,
+            in_service,
+            pg: r.fin(1)? / base,
+            qg: r.fin(2)? / base,
             qmax: r.num(3)? / base,
             qmin: r.num(4)? / base,
-            vs: r.num(5)?,
+            vs: r.fin(5)?,
             reg_bus: bus,
             mbase: if mbase > 0.0 { mbase } else { base },
             r_source: 0.0,
@@ -683,12 +717,21 @@ fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), Pa
             pmin: r.num(9)? / base,
         });
     }
+    if !dead.is_empty() {
+        case.warnings.push(format!(
+            "{}: {} in-service generators on isolated (type 4) buses set out of service: {}",
+            file.display(),
+            dead.len(),
+            dead.join(", ")
+        ));
+    }
     Ok(())
 }
 
 fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), ParseError> {
     let rows = matrix(fields, "branch", &BRANCH_COLS, file)?;
     let mut seen: HashMap<(usize, usize), usize> = HashMap::new();
+    let mut zero_z = Vec::new();
     for row in rows {
         let r = RowReader {
             file,
@@ -698,8 +741,14 @@ fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<()
         };
         let from = lookup_bus(case, &r, 0)?;
         let to = lookup_bus(case, &r, 1)?;
-        let ratio = r.num(8)?;
-        let shift_deg = r.num(9)?;
+        let ratio = r.fin(8)?;
+        let shift_deg = r.fin(9)?;
+        let (br_r, mut br_x) = (r.fin(2)?, r.fin(3)?);
+        if br_r == 0.0 && br_x.abs() < THRSHZ {
+            // PSS/E's zero-impedance line: kept as a jumper of X = THRSHZ.
+            zero_z.push(r.row.line);
+            br_x = THRSHZ;
+        }
         let kind = if ratio != 0.0 || shift_deg != 0.0 {
             BranchKind::Transformer
         } else {
@@ -715,9 +764,9 @@ fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<()
             ckt: n.to_string(),
             kind,
             in_service: r.status(10)?,
-            r: r.num(2)?,
-            x: r.num(3)?,
-            b: r.num(4)?,
+            r: br_r,
+            x: br_x,
+            b: r.fin(4)?,
             g_from: 0.0,
             b_from: 0.0,
             g_to: 0.0,
@@ -729,6 +778,7 @@ fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<()
             rate_c: r.num(7)?,
         });
     }
+    zero_impedance_warning(case, file, &zero_z);
     Ok(())
 }
 

@@ -30,7 +30,7 @@
 
 use std::path::Path;
 
-use super::ParseError;
+use super::{ParseError, THRSHZ};
 use crate::case::{Area, Branch, BranchKind, Bus, BusType, Case, Generator, Load, Shunt};
 
 /// Reads a PSS/E RAW file.
@@ -307,6 +307,8 @@ struct Parser<'a> {
     xfmr3: Vec<PendingStar>,
     gsu: Vec<String>,
     gen_off_bus: Vec<String>,
+    /// Lines of zero-impedance branches kept with X = THRSHZ.
+    zero_z: Vec<usize>,
 }
 
 /// A three-winding transformer waiting for its star bus (buses are numbered after the file).
@@ -344,6 +346,7 @@ impl<'a> Parser<'a> {
             xfmr3: Vec::new(),
             gsu: Vec::new(),
             gen_off_bus: Vec::new(),
+            zero_z: Vec::new(),
         }
     }
 
@@ -701,7 +704,15 @@ impl<'a> Parser<'a> {
         } else {
             c.bus(&self.case, r, 7, "IREG")?
         };
+        // Blank or 0: SBASE (PSS/E's default); a negative machine base is an error.
         let mbase = c.num_or(r, 8 + o, "MBASE", s)?;
+        if mbase < 0.0 {
+            return Err(c.field_err(
+                r,
+                "MBASE",
+                format!("expected a positive machine base in MVA (0 = SBASE), found {mbase}"),
+            ));
+        }
         let (rt, xt) = (
             c.num_or(r, 11 + o, "RT", 0.0)?,
             c.num_or(r, 12 + o, "XT", 0.0)?,
@@ -740,10 +751,12 @@ impl<'a> Parser<'a> {
         let from = c.bus(&self.case, r, 0, "I")?;
         let to = c.bus(&self.case, r, 1, "J")?;
         let ckt = c.text_or(r, 2, "1");
-        let x = c.num(r, 4, "X")?;
+        let mut x = c.num(r, 4, "X")?;
         let rr = c.num_or(r, 3, "R", 0.0)?;
-        if rr == 0.0 && x == 0.0 {
-            return Err(c.field_err(r, "X", "expected a nonzero impedance (R = X = 0)"));
+        if rr == 0.0 && x.abs() < THRSHZ {
+            // PSS/E's zero-impedance line (jumper): kept with X = THRSHZ.
+            self.zero_z.push(r.line);
+            x = THRSHZ;
         }
         // v34+: NAME and RATE1..RATE12 replace RATEA..RATEC.
         let (rate, g) = if self.rev >= 34 { (7, 19) } else { (6, 9) };
@@ -986,6 +999,8 @@ impl<'a> Parser<'a> {
                 p.line, p.label
             ));
         }
+        let zero_z = std::mem::take(&mut self.zero_z);
+        super::zero_impedance_warning(&mut self.case, self.ctx.file, &zero_z);
         if !self.gsu.is_empty() {
             self.case.warnings.push(format!(
                 "{} generators have step-up transformer data RT/XT, which is not modelled: {}",
