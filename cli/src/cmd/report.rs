@@ -1,65 +1,278 @@
-//! `gridswitch report`: summary tables (Markdown) and plots (PNG) of a sweep's results: the
-//! Theorem-1 statistic `V_PS − max_i V_i`, win rates per policy set, served load and runtime
-//! per contingency; with `--baseline`, the rollouts a budget saved against another sweep of
-//! the same list and how often the two made the same decisions.
+//! `gridswitch report`: summary tables (Markdown), the gain summary (`summary.json`) and plots
+//! (PNG) of a sweep's results, grouped by load level: the within-contingency gain of policy
+//! switching `V_switch − max_i V_i` (the Theorem-1 statistic), switching against each fixed
+//! policy over the population, the switching paths, win rates per policy set, served load
+//! and runtime per contingency; with `--baseline`, the rollouts a budget saved against another
+//! sweep of the same list and how often the two made the same decisions.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
 
 use anyhow::{bail, Context};
-use plotters::coord::Shift;
-use plotters::prelude::*;
-use policy_switch::{read_records, ExperimentRecord, OutcomeType, SweepRecord};
+use policy_switch::{
+    is_decision, read_records, summarise, whole_set, ExperimentRecord, GainSummary, LevelGain,
+    OutcomeType, SweepRecord, STRICT_GAIN,
+};
 
 use super::Outcome;
 use crate::args::ReportArgs;
-use crate::plot::{save, Figure, PlotError};
+use crate::plot::{save, BarPanel, GroupedBars, Histograms, MarkedLine};
 
 /// Two values within this are a tie.
 const TIE: f64 = 1e-9;
 
+/// Switching paths listed per load level in report.md (the rest are counted together).
+const TOP_PATHS: usize = 10;
+
 /// Runs `gridswitch report`.
 pub fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
-    let records = read_records(&args.results)?;
+    let records = read_records(&args.results)
+        .with_context(|| format!("reading {}", args.results.display()))?;
     if records.is_empty() {
         bail!("{} holds no records", args.results.display());
     }
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
+    let summary = summarise(&records);
+    let json = serde_json::to_string_pretty(&summary).context("serialising the gain summary")?;
+    let summary_path = args.out.join("summary.json");
+    std::fs::write(&summary_path, json + "\n")
+        .with_context(|| format!("writing {}", summary_path.display()))?;
+
     let mut md = format!(
-        "# Sweep report\n\n{} contingencies from `{}`.\n\n",
+        "# Sweep report\n\n{} records from `{}`: {}.\n\n",
         records.len(),
-        args.results.display()
+        args.results.display(),
+        population(&records, &summary)
     );
     md.push_str(&format!("Rollout budget: `{}`.\n\n", budgets(&records)));
-    md.push_str(&outcome_table(&records));
-    md.push_str(&theorem1_section(&records));
-    md.push_str(&experiment_table(&records));
-    md.push_str(&runtime_table(&records));
+    if summary.by_load_scale.len() > 1 {
+        md.push_str(
+            "Every table below is per load level λ; a row marked *all levels (pooled)* mixes the levels and says so.\n\n",
+        );
+    }
+    md.push_str(&outcome_table(&records, &summary));
+    md.push_str(&gain_section(&summary));
+    md.push_str(&theorem1_section(&records, &summary));
+    md.push_str(&experiment_table(&records, &summary));
+    md.push_str(&runtime_table(&records, &summary));
     if let Some(path) = &args.baseline {
-        let base = read_records(path)?;
+        let base =
+            read_records(path).with_context(|| format!("reading baseline {}", path.display()))?;
         md.push_str(&budget_section(&records, &base, path)?);
     }
-    plots(&records, &args.out, &mut md)?;
-    std::fs::write(args.out.join("report.md"), &md)
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    plots(&records, &summary, &args.out, &mut md)?;
+    let md_path = args.out.join("report.md");
+    std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
     print!("{md}");
     Ok(Outcome::Success)
+}
+
+/// A load level for tables and plots: two decimals unless it needs more.
+fn scale(l: f64) -> String {
+    let two = format!("{l:.2}");
+    if two.parse::<f64>().is_ok_and(|x| (x - l).abs() < 1e-12) {
+        two
+    } else {
+        format!("{l}")
+    }
+}
+
+/// A number with `prec` decimals, `—` when undefined (NaN: nothing to average).
+fn num(x: f64, prec: usize) -> String {
+    if x.is_finite() {
+        format!("{x:.prec$}")
+    } else {
+        "—".into()
+    }
+}
+
+fn pct(a: usize, b: usize) -> String {
+    if b == 0 {
+        "—".into()
+    } else {
+        format!("{:.1} %", 100.0 * a as f64 / b as f64)
+    }
+}
+
+/// The records at load level `l`.
+fn at_level(records: &[SweepRecord], l: f64) -> Vec<&SweepRecord> {
+    records.iter().filter(|r| r.load_scale == l).collect()
+}
+
+/// Contingencies, load levels and operating-point samples of the file, in words.
+fn population(records: &[SweepRecord], summary: &GainSummary) -> String {
+    let lists: BTreeSet<&[String]> = records.iter().map(|r| r.contingency.as_slice()).collect();
+    let levels: Vec<String> = summary
+        .by_load_scale
+        .iter()
+        .map(|g| scale(g.load_scale))
+        .collect();
+    let mut s = format!(
+        "{} distinct contingencies at {} load level{} (λ = {})",
+        lists.len(),
+        levels.len(),
+        if levels.len() == 1 { "" } else { "s" },
+        levels.join(", ")
+    );
+    let samples: BTreeSet<usize> = summary.by_load_scale.iter().map(|g| g.op_samples).collect();
+    if records.iter().any(|r| r.op_sample.is_some()) {
+        let samples: Vec<String> = samples.iter().map(usize::to_string).collect();
+        s.push_str(&format!(
+            ", {} operating-point sample(s) per level (every sample of a level is one record per contingency, pooled within the level)",
+            samples.join("/")
+        ));
+    }
+    s
 }
 
 fn outcome_name(o: OutcomeType) -> &'static str {
     policy_switch::outcome_key(o)
 }
 
-fn outcome_table(records: &[SweepRecord]) -> String {
-    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
-    for r in records {
-        *counts.entry(outcome_name(r.outcome)).or_default() += 1;
+fn outcome_table(records: &[SweepRecord], summary: &GainSummary) -> String {
+    let levels = &summary.by_load_scale;
+    let mut names: BTreeSet<&str> = BTreeSet::new();
+    for g in levels {
+        names.extend(g.outcomes.keys().map(String::as_str));
     }
-    let mut s = String::from("## Outcomes (switching over the whole set)\n\n| Outcome | Contingencies | Share |\n|---|---|---|\n");
-    for (k, n) in counts {
+    let mut s = String::from("## Outcomes (switching over the whole set)\n\n| Outcome |");
+    for g in levels {
+        s.push_str(&format!(" λ = {} |", scale(g.load_scale)));
+    }
+    let pooled = levels.len() > 1;
+    if pooled {
+        s.push_str(" all levels (pooled) |");
+    }
+    s.push_str(&format!(
+        "\n|---|{}\n",
+        "---|".repeat(levels.len() + usize::from(pooled))
+    ));
+    for name in &names {
+        s.push_str(&format!("| {name} |"));
+        let mut total = 0;
+        for g in levels {
+            let n = g.outcomes.get(*name).copied().unwrap_or(0);
+            total += n;
+            s.push_str(&format!(" {n} ({}) |", pct(n, g.contingencies)));
+        }
+        if pooled {
+            s.push_str(&format!(" {total} ({}) |", pct(total, records.len())));
+        }
+        s.push('\n');
+    }
+    s.push_str("| records |");
+    for g in levels {
+        s.push_str(&format!(" {} |", g.contingencies));
+    }
+    if pooled {
+        s.push_str(&format!(" {} |", records.len()));
+    }
+    s.push_str("\n\n");
+    s
+}
+
+/// The policy-switching gain per load level: within each contingency, against each fixed
+/// policy, and the switching paths (the numbers of `summary.json`).
+fn gain_section(summary: &GainSummary) -> String {
+    let levels = &summary.by_load_scale;
+    let mut s = String::from(
+        "## Policy-switching gain per load level\n\n\
+         The numbers of `summary.json`. A *decision* is a record where the band broke and no failure intervened, with a switching experiment over the whole policy set.\n\n\
+         ### Within each contingency: V_switch − max_i V_i\n\n",
+    );
+    s.push_str(&format!(
+        "Against the best single policy *for that contingency* (hindsight). Strict gain: V_switch > max_i V_i + {STRICT_GAIN:e}.\n\n\
+         | λ | op samples | records | decisions | strict gain | share | mean gain | max gain | mean strict gain |\n\
+         |---|---|---|---|---|---|---|---|---|\n"
+    ));
+    for g in levels {
         s.push_str(&format!(
-            "| {k} | {n} | {:.1} % |\n",
-            100.0 * n as f64 / records.len() as f64
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            scale(g.load_scale),
+            g.op_samples,
+            g.contingencies,
+            g.decisions,
+            g.strict_gain,
+            pct(g.strict_gain, g.decisions),
+            num(g.gain_mean, 4),
+            num(g.gain_max, 4),
+            num(g.strict_gain_mean, 4),
+        ));
+    }
+    s.push_str(
+        "\n### Against each fixed policy (the operator's choice of one scheme for every contingency)\n\n\
+         Over the decisions of the level: better / worse / equal by more than 1e-6 in value; gains are means of switching − fixed.\n\n\
+         | λ | fixed policy | decisions | better | worse | equal | mean value gain | mean served-load gain [MVA] |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    let mut any = false;
+    for g in levels {
+        for (p, v) in &g.vs_fixed {
+            any = true;
+            s.push_str(&format!(
+                "| {} | {p} | {} | {} | {} | {} | {} | {} |\n",
+                scale(g.load_scale),
+                v.better + v.worse + v.equal,
+                v.better,
+                v.worse,
+                v.equal,
+                num(v.value_gain_mean, 4),
+                num(v.served_mva_gain_mean, 1),
+            ));
+        }
+    }
+    if !any {
+        s.push_str("| — | — | 0 | | | | | |\n");
+    }
+    s.push_str(&format!(
+        "\n### Switching paths\n\n\
+         One entry per stage to the horizon, `none` where nothing acted; the {TOP_PATHS} most common per level.\n\n\
+         | λ | path | decisions | share |\n|---|---|---|---|\n"
+    ));
+    for g in levels {
+        let mut paths: Vec<(&String, &usize)> = g.paths.iter().collect();
+        paths.sort_by(|a, b| b.1.cmp(a.1).then_with(|| a.0.cmp(b.0)));
+        for (p, n) in paths.iter().take(TOP_PATHS) {
+            s.push_str(&format!(
+                "| {} | `{p}` | {n} | {} |\n",
+                scale(g.load_scale),
+                pct(**n, g.decisions)
+            ));
+        }
+        if paths.len() > TOP_PATHS {
+            let rest: usize = paths[TOP_PATHS..].iter().map(|(_, n)| **n).sum();
+            s.push_str(&format!(
+                "| {} | {} other paths | {rest} | {} |\n",
+                scale(g.load_scale),
+                paths.len() - TOP_PATHS,
+                pct(rest, g.decisions)
+            ));
+        }
+    }
+    let lengths: BTreeSet<usize> = levels
+        .iter()
+        .flat_map(|g| g.path_lengths.keys().copied())
+        .collect();
+    s.push_str("\nPath lengths: the number of stages in which a RAS acted. Mixed: two or more distinct policies along the path.\n\n| λ | decisions |");
+    for k in &lengths {
+        s.push_str(&format!(" {k} acted |"));
+    }
+    s.push_str(" mixed paths |\n|---|---|");
+    s.push_str(&"---|".repeat(lengths.len() + 1));
+    s.push('\n');
+    for g in levels {
+        s.push_str(&format!("| {} | {} |", scale(g.load_scale), g.decisions));
+        for k in &lengths {
+            s.push_str(&format!(
+                " {} |",
+                g.path_lengths.get(k).copied().unwrap_or(0)
+            ));
+        }
+        s.push_str(&format!(
+            " {} ({}) |\n",
+            g.mixed_paths,
+            pct(g.mixed_paths, g.decisions)
         ));
     }
     s.push('\n');
@@ -81,19 +294,17 @@ fn sorted(mut v: Vec<f64>) -> Vec<f64> {
     v
 }
 
-fn theorem1_section(records: &[SweepRecord]) -> String {
+/// One row of quantiles of the Theorem-1 statistic, or `None` without a statistic.
+fn theorem1_row(label: &str, records: &[&SweepRecord]) -> Option<String> {
     let gaps = sorted(records.iter().filter_map(|r| r.theorem1_gap).collect());
-    let mut s = String::from("## Theorem 1: V_PS − max_i V_i\n\n");
     if gaps.is_empty() {
-        s.push_str("No contingency needed a decision (or the policy set has one policy).\n\n");
-        return s;
+        return None;
     }
     let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
     let below = gaps.iter().filter(|&&g| g < -TIE).count();
     let above = gaps.iter().filter(|&&g| g > TIE).count();
-    s.push_str("| Contingencies with a decision | min | 5 % | median | mean | 95 % | max | < 0 | > 0 |\n|---|---|---|---|---|---|---|---|---|\n");
-    s.push_str(&format!(
-        "| {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {below} | {above} |\n\n",
+    Some(format!(
+        "| {label} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {below} | {above} |\n",
         gaps.len(),
         gaps[0],
         quantile(&gaps, 0.05),
@@ -101,22 +312,42 @@ fn theorem1_section(records: &[SweepRecord]) -> String {
         mean,
         quantile(&gaps, 0.95),
         gaps[gaps.len() - 1],
-    ));
-    s.push_str("Theorem 1 says the statistic is ≥ 0 with exact values (a deterministic MDP: one rollout is exact) and ≥ −2ε with ε-accurate estimates.\n\n");
+    ))
+}
+
+fn theorem1_section(records: &[SweepRecord], summary: &GainSummary) -> String {
+    let mut s = String::from("## Theorem 1: V_PS − max_i V_i\n\n");
+    let mut rows: Vec<String> = summary
+        .by_load_scale
+        .iter()
+        .filter_map(|g| theorem1_row(&scale(g.load_scale), &at_level(records, g.load_scale)))
+        .collect();
+    if rows.is_empty() {
+        s.push_str("No contingency needed a decision (or the policy set has one policy).\n\n");
+        return s;
+    }
+    if summary.by_load_scale.len() > 1 {
+        let all: Vec<&SweepRecord> = records.iter().collect();
+        rows.extend(theorem1_row("all levels (pooled)", &all));
+    }
+    s.push_str("| λ | records with the statistic | min | 5 % | median | mean | 95 % | max | < 0 | > 0 |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        s.push_str(&r);
+    }
+    s.push_str("\nTheorem 1 says the statistic is ≥ 0 with exact values (a deterministic MDP: one rollout is exact) and ≥ −2ε with ε-accurate estimates.\n\n");
     s
 }
 
-/// Records where a decision was made (the band broke and nothing failed).
-fn decided(records: &[SweepRecord]) -> impl Iterator<Item = &SweepRecord> {
-    records.iter().filter(|r| {
-        !matches!(
-            r.outcome,
-            OutcomeType::Stable | OutcomeType::NumericalFailure
-        )
-    })
+/// Whether a decision was made (the band broke and nothing failed); unlike
+/// [`is_decision`], also for a sweep of one policy (no switching experiment).
+fn decided(r: &SweepRecord) -> bool {
+    !matches!(
+        r.outcome,
+        OutcomeType::Stable | OutcomeType::NumericalFailure | OutcomeType::PowerFlowFailed
+    )
 }
 
-fn experiment_table(records: &[SweepRecord]) -> String {
+fn experiment_table(records: &[SweepRecord], summary: &GainSummary) -> String {
     #[derive(Default)]
     struct Acc {
         n: usize,
@@ -126,57 +357,75 @@ fn experiment_table(records: &[SweepRecord]) -> String {
         wins: usize,
         sole: usize,
     }
-    let mut acc: BTreeMap<String, Acc> = BTreeMap::new();
-    let mut n_decided = 0;
-    for r in decided(records) {
-        n_decided += 1;
-        let best = r
-            .experiments
-            .values()
-            .map(|e| e.value)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let n_best = r
-            .experiments
-            .values()
-            .filter(|e| e.value >= best - TIE)
-            .count();
-        for (k, e) in &r.experiments {
-            let a = acc.entry(k.clone()).or_default();
-            a.n += 1;
-            a.value += e.value;
-            a.served += e.served_mva;
-            a.saved += usize::from(e.band_ok && !e.collapsed);
-            let win = e.value >= best - TIE;
-            a.wins += usize::from(win);
-            a.sole += usize::from(win && n_best == 1);
-        }
-    }
-    let mut s = format!(
-        "## Experiments over the {n_decided} contingencies with a decision\n\n\
-         A win: the experiment's value is the best of the contingency's experiments (ties count for each); sole: strictly best.\n\n\
-         | Policy set | Mean V | Mean final served load [MVA] | Saved | Win rate | Sole best |\n|---|---|---|---|---|---|\n"
+    let mut s = String::from(
+        "## Experiments over the contingencies with a decision\n\n\
+         A win: the experiment's value is the best of the contingency's experiments (ties count for each); sole: strictly best. Means are within each load level.\n\n\
+         | λ | Policy set | Decisions | Mean V | Mean final served load [MVA] | Saved | Win rate | Sole best |\n|---|---|---|---|---|---|---|---|\n",
     );
-    for (k, a) in &acc {
-        let n = a.n.max(1) as f64;
-        s.push_str(&format!(
-            "| {k} | {:.4} | {:.0} | {:.1} % | {:.1} % | {:.1} % |\n",
-            a.value / n,
-            a.served / n,
-            100.0 * a.saved as f64 / n,
-            100.0 * a.wins as f64 / n,
-            100.0 * a.sole as f64 / n
-        ));
+    for g in &summary.by_load_scale {
+        let mut acc: BTreeMap<String, Acc> = BTreeMap::new();
+        for r in at_level(records, g.load_scale)
+            .into_iter()
+            .filter(|r| decided(r))
+        {
+            let best = best_value(r);
+            let n_best = r
+                .experiments
+                .values()
+                .filter(|e| e.value >= best - TIE)
+                .count();
+            for (k, e) in &r.experiments {
+                let a = acc.entry(k.clone()).or_default();
+                a.n += 1;
+                a.value += e.value;
+                a.served += e.served_mva;
+                a.saved += usize::from(e.band_ok && !e.collapsed);
+                let win = e.value >= best - TIE;
+                a.wins += usize::from(win);
+                a.sole += usize::from(win && n_best == 1);
+            }
+        }
+        for (k, a) in &acc {
+            let n = a.n.max(1) as f64;
+            s.push_str(&format!(
+                "| {} | {k} | {} | {:.4} | {:.0} | {} | {} | {} |\n",
+                scale(g.load_scale),
+                a.n,
+                a.value / n,
+                a.served / n,
+                pct(a.saved, a.n),
+                pct(a.wins, a.n),
+                pct(a.sole, a.n)
+            ));
+        }
     }
     s.push('\n');
     s
 }
 
-fn runtime_table(records: &[SweepRecord]) -> String {
+fn best_value(r: &SweepRecord) -> f64 {
+    r.experiments
+        .values()
+        .map(|e| e.value)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+fn runtime_table(records: &[SweepRecord], summary: &GainSummary) -> String {
     let mut s = String::from("## Runtime per contingency [s]\n\n| Outcome | n | total | mean | median | 95 % | max | rollouts (mean) |\n|---|---|---|---|---|---|---|---|\n");
-    let mut groups: BTreeMap<&str, Vec<&SweepRecord>> = BTreeMap::new();
+    let mut groups: BTreeMap<String, Vec<&SweepRecord>> = BTreeMap::new();
+    let several = summary.by_load_scale.len() > 1;
     for r in records {
-        groups.entry(outcome_name(r.outcome)).or_default().push(r);
-        groups.entry("all").or_default().push(r);
+        groups
+            .entry(outcome_name(r.outcome).to_string())
+            .or_default()
+            .push(r);
+        groups.entry("all".into()).or_default().push(r);
+        if several {
+            groups
+                .entry(format!("all at λ = {}", scale(r.load_scale)))
+                .or_default()
+                .push(r);
+        }
     }
     for (k, rs) in groups {
         let t = sorted(rs.iter().map(|r| r.wall_s).collect());
@@ -191,7 +440,11 @@ fn runtime_table(records: &[SweepRecord]) -> String {
             t.last().copied().unwrap_or(f64::NAN),
         ));
     }
-    s.push_str("\nWall times are per contingency on one thread of the pool; the sweep's elapsed time is about total / threads.\n\n");
+    s.push_str("\nWall times are per contingency on one thread of the pool; the sweep's elapsed time is about total / threads.");
+    if several {
+        s.push_str(" Rows by outcome pool every load level.");
+    }
+    s.push_str("\n\n");
     s
 }
 
@@ -205,11 +458,7 @@ fn budgets(records: &[SweepRecord]) -> String {
 
 /// The experiment over the whole policy set (the key with the most policies, ≥ 2).
 fn whole(r: &SweepRecord) -> Option<&ExperimentRecord> {
-    r.experiments
-        .iter()
-        .filter(|(k, _)| k.contains('+'))
-        .max_by_key(|(k, _)| k.split('+').count())
-        .map(|(_, e)| e)
+    whole_set(r).map(|(_, e)| e)
 }
 
 /// Decisions compared and decisions equal along two switching paths from the same state:
@@ -226,13 +475,13 @@ fn agreement(a: &[String], b: &[String]) -> (usize, usize) {
 fn budget_section(
     records: &[SweepRecord],
     baseline: &[SweepRecord],
-    path: &std::path::Path,
+    path: &Path,
 ) -> anyhow::Result<String> {
     let by_index: BTreeMap<usize, &SweepRecord> = baseline.iter().map(|r| (r.index, r)).collect();
     let (mut n, mut same_path, mut compared, mut equal) = (0, 0, 0, 0);
     let (mut used, mut used_base, mut used_eq, mut used_base_eq) = (0, 0, 0, 0);
     let mut dv = Vec::new();
-    for r in decided(records) {
+    for r in records.iter().filter(|r| decided(r)) {
         let Some(b) = by_index.get(&r.index) else {
             bail!(
                 "{}: no record {} of the report's list",
@@ -240,13 +489,19 @@ fn budget_section(
                 r.index
             );
         };
-        if b.total != r.total || b.contingency != r.contingency {
+        if b.total != r.total
+            || b.contingency != r.contingency
+            || b.load_scale != r.load_scale
+            || b.op_sample != r.op_sample
+        {
             bail!(
-                "{}: record {} is another contingency ({} vs {}): not the same list",
+                "{}: record {} is another task ({} at λ = {} vs {} at λ = {}): not the same list",
                 path.display(),
                 r.index,
                 b.contingency.join(", "),
-                r.contingency.join(", ")
+                b.load_scale,
+                r.contingency.join(", "),
+                r.load_scale
             );
         }
         let (Some(e), Some(eb)) = (whole(r), whole(b)) else {
@@ -266,19 +521,18 @@ fn budget_section(
             dv.push(e.value - eb.value);
         }
     }
-    let pct = |a: usize, b: usize| 100.0 * a as f64 / b.max(1) as f64;
     let saved = |a: usize, b: usize| 100.0 * (1.0 - a as f64 / b.max(1) as f64);
     let mut s = format!(
         "## Rollout budget `{}` against `{}` (`{}`)\n\n\
-         Look-ahead rollouts of the switching experiment over the {n} contingencies with a decision in both.\n\n\
+         Look-ahead rollouts of the switching experiment over the {n} records with a decision in both (every load level pooled).\n\n\
          | measure | value |\n|---|---|\n",
         budgets(records),
         budgets(baseline),
         path.display()
     );
     s.push_str(&format!(
-        "| same switching path (every decision equal) | {same_path} of {n} ({:.1} %) |\n\
-         | decisions equal / compared | {equal} / {compared} ({:.1} %) |\n\
+        "| same switching path (every decision equal) | {same_path} of {n} ({}) |\n\
+         | decisions equal / compared | {equal} / {compared} ({}) |\n\
          | rollouts, all contingencies | {used} vs {used_base} (saved {:.1} %) |\n\
          | rollouts, contingencies with the same path | {used_eq} vs {used_base_eq} (saved {:.1} %) |\n",
         pct(same_path, n),
@@ -299,183 +553,209 @@ fn budget_section(
     Ok(s)
 }
 
-fn plots(records: &[SweepRecord], out: &std::path::Path, md: &mut String) -> anyhow::Result<()> {
+/// The within-contingency gains of the decisions at level `l`, as `summarise` counts them.
+fn gains_at(records: &[SweepRecord], l: f64) -> Vec<f64> {
+    at_level(records, l)
+        .into_iter()
+        .filter(|r| is_decision(r))
+        .map(|r| r.theorem1_gap.unwrap_or(0.0))
+        .collect()
+}
+
+fn emit(file: &str, alt: &str, md: &mut String) {
+    md.push_str(&format!("![{alt}]({file})\n\n"));
+}
+
+fn level_label(g: &LevelGain, several: bool) -> String {
+    if several {
+        format!("λ = {}: ", scale(g.load_scale))
+    } else {
+        String::new()
+    }
+}
+
+fn plots(
+    records: &[SweepRecord],
+    summary: &GainSummary,
+    out: &Path,
+    md: &mut String,
+) -> anyhow::Result<()> {
+    let levels = &summary.by_load_scale;
+    let several = levels.len() > 1;
+    md.push_str("## Plots\n\n");
+
+    // Gain plots.
+    let share = MarkedLine {
+        title: "Decisions with a strict gain of switching (V_switch > max_i V_i)".into(),
+        x_desc: "load scale λ".into(),
+        y_desc: "strict-gain share of decisions [%]".into(),
+        y_range: Some((0.0, 105.0)),
+        points: levels
+            .iter()
+            .filter(|g| g.decisions > 0)
+            .map(|g| {
+                (
+                    g.load_scale,
+                    100.0 * g.strict_gain_share,
+                    format!("{}/{}", g.strict_gain, g.decisions),
+                )
+            })
+            .collect(),
+    };
+    save(&out.join("strict_gain_share.png"), &share)?;
+    emit(
+        "strict_gain_share.png",
+        "Strict-gain share against the load scale",
+        md,
+    );
+    let panels: Vec<(String, Vec<f64>)> = levels
+        .iter()
+        .filter(|g| g.decisions > 0)
+        .map(|g| {
+            (
+                format!(
+                    "λ = {}: V_switch − max_i V_i ({} decisions)",
+                    scale(g.load_scale),
+                    g.decisions
+                ),
+                gains_at(records, g.load_scale),
+            )
+        })
+        .collect();
+    if !panels.is_empty() {
+        save(
+            &out.join("gain_hist.png"),
+            &Histograms {
+                title: "Within-contingency gain of switching, per load level".into(),
+                y_desc: "decisions".into(),
+                panels,
+            },
+        )?;
+        emit("gain_hist.png", "Within-contingency gain histogram", md);
+    }
+    let fixed: Vec<String> = levels
+        .iter()
+        .flat_map(|g| g.vs_fixed.keys().cloned())
+        .collect::<BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    if !fixed.is_empty() {
+        let with = |f: fn(&policy_switch::VersusFixed) -> f64| -> Vec<Vec<f64>> {
+            levels
+                .iter()
+                .map(|g| {
+                    fixed
+                        .iter()
+                        .map(|p| g.vs_fixed.get(p).map_or(f64::NAN, f))
+                        .collect()
+                })
+                .collect()
+        };
+        let fig = GroupedBars {
+            title: "Switching against each fixed policy (mean over the decisions of a level)"
+                .into(),
+            x_desc: "load scale λ".into(),
+            groups: levels.iter().map(|g| scale(g.load_scale)).collect(),
+            series: fixed.iter().map(|p| format!("vs always {p}")).collect(),
+            panels: vec![
+                BarPanel {
+                    y_desc: "V_switch − V_fixed".into(),
+                    values: with(|v| v.value_gain_mean),
+                },
+                BarPanel {
+                    y_desc: "served load gain [MVA]".into(),
+                    values: with(|v| v.served_mva_gain_mean),
+                },
+            ],
+            decimals: 3,
+        };
+        save(&out.join("vs_fixed.png"), &fig)?;
+        emit("vs_fixed.png", "Population gain against fixed policies", md);
+    }
+
+    // The plots of every report.
+    let mut theorem1_title = "Theorem 1: V_PS − max_i V_i per contingency".to_string();
+    if several {
+        theorem1_title.push_str(" (all load levels pooled)");
+    }
     let gaps: Vec<f64> = records.iter().filter_map(|r| r.theorem1_gap).collect();
     let wall: Vec<f64> = records.iter().map(|r| r.wall_s).collect();
-    let mut served: BTreeMap<String, Vec<f64>> = BTreeMap::new();
-    let mut wins: BTreeMap<String, f64> = BTreeMap::new();
-    let n_decided = decided(records).count().max(1) as f64;
-    for r in decided(records) {
-        let best = r
-            .experiments
-            .values()
-            .map(|e| e.value)
-            .fold(f64::NEG_INFINITY, f64::max);
-        for (k, e) in &r.experiments {
-            served.entry(k.clone()).or_default().push(e.served_mva);
-            *wins.entry(k.clone()).or_default() +=
-                f64::from(u8::from(e.value >= best - TIE)) / n_decided;
+    let mut served: BTreeMap<String, Vec<(String, Vec<f64>)>> = BTreeMap::new();
+    let mut wins: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for (j, g) in levels.iter().enumerate() {
+        let at: Vec<&SweepRecord> = at_level(records, g.load_scale)
+            .into_iter()
+            .filter(|r| decided(r))
+            .collect();
+        let mut level_served: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+        for r in &at {
+            let best = best_value(r);
+            for (k, e) in &r.experiments {
+                level_served
+                    .entry(k.clone())
+                    .or_default()
+                    .push(e.served_mva);
+                let w = wins
+                    .entry(k.clone())
+                    .or_insert_with(|| vec![f64::NAN; levels.len()]);
+                if w[j].is_nan() {
+                    w[j] = 0.0;
+                }
+                w[j] += 100.0 * f64::from(u8::from(e.value >= best - TIE)) / at.len() as f64;
+            }
+        }
+        for (k, v) in level_served {
+            let label = format!("{}{k}: final served load [MVA]", level_label(g, several));
+            served.entry(k).or_default().push((label, v));
         }
     }
-    let mut figs: Vec<(&str, &str, Histograms)> = vec![(
-        "runtime.png",
-        "Runtime per contingency",
-        Histograms {
-            title: "Runtime per contingency".into(),
-            panels: vec![("wall time [s]".into(), wall)],
-        },
-    )];
+    let runtime = Histograms {
+        title: "Runtime per contingency".into(),
+        y_desc: "contingencies".into(),
+        panels: vec![("wall time [s]".into(), wall)],
+    };
+    save(&out.join("runtime.png"), &runtime)?;
+    emit("runtime.png", "Runtime per contingency", md);
     if !gaps.is_empty() {
-        figs.push((
-            "theorem1.png",
-            "Theorem 1 statistic",
-            Histograms {
-                title: "Theorem 1: V_PS − max_i V_i per contingency".into(),
+        save(
+            &out.join("theorem1.png"),
+            &Histograms {
+                title: theorem1_title,
+                y_desc: "contingencies".into(),
                 panels: vec![("V_PS − max_i V_i".into(), gaps)],
             },
-        ));
+        )?;
+        emit("theorem1.png", "Theorem 1 statistic", md);
     }
     if !served.is_empty() {
-        figs.push((
-            "served.png",
-            "Final served load",
-            Histograms {
+        save(
+            &out.join("served.png"),
+            &Histograms {
                 title: "Final served load per experiment (contingencies with a decision)".into(),
-                panels: served
-                    .into_iter()
-                    .map(|(k, v)| (format!("{k}: served load [MVA]"), v))
-                    .collect(),
+                y_desc: "contingencies".into(),
+                panels: served.into_values().flatten().collect(),
             },
-        ));
-    }
-    for (file, alt, fig) in &figs {
-        save(&out.join(file), fig)?;
-        md.push_str(&format!("![{alt}]({file})\n\n"));
+        )?;
+        emit("served.png", "Final served load", md);
     }
     if !wins.is_empty() {
-        let bars = Bars {
+        let (series, rows): (Vec<String>, Vec<Vec<f64>>) = wins.into_iter().unzip();
+        let values = (0..levels.len())
+            .map(|j| rows.iter().map(|r| r[j]).collect())
+            .collect();
+        let fig = GroupedBars {
             title: "Win rate per policy set (ties count for each)".into(),
-            bars: wins.into_iter().collect(),
+            x_desc: "load scale λ".into(),
+            groups: levels.iter().map(|g| scale(g.load_scale)).collect(),
+            series,
+            panels: vec![BarPanel {
+                y_desc: "win rate [%]".into(),
+                values,
+            }],
+            decimals: 1,
         };
-        save(&out.join("win_rates.png"), &bars)?;
-        md.push_str("![Win rates](win_rates.png)\n\n");
+        save(&out.join("win_rates.png"), &fig)?;
+        emit("win_rates.png", "Win rates", md);
     }
     Ok(())
-}
-
-/// Stacked histograms, one panel per series.
-struct Histograms {
-    title: String,
-    panels: Vec<(String, Vec<f64>)>,
-}
-
-impl Figure for Histograms {
-    fn size(&self) -> (u32, u32) {
-        (900, 60 + 320 * self.panels.len().max(1) as u32)
-    }
-
-    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError>
-    where
-        DB::ErrorType: 'static,
-    {
-        root.fill(&WHITE)?;
-        let root = root.titled(&self.title, ("sans-serif", 22))?;
-        let areas = root.split_evenly((self.panels.len().max(1), 1));
-        for (area, (label, values)) in areas.iter().zip(&self.panels) {
-            histogram(area, label, values)?;
-        }
-        Ok(())
-    }
-}
-
-fn histogram<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    label: &str,
-    values: &[f64],
-) -> Result<(), PlotError>
-where
-    DB::ErrorType: 'static,
-{
-    let v = sorted(values.to_vec());
-    let (mut lo, mut hi) = (
-        v.first().copied().unwrap_or(0.0),
-        v.last().copied().unwrap_or(1.0),
-    );
-    if hi - lo < 1e-12 {
-        let pad = (lo.abs() * 0.05).max(1e-3);
-        lo -= pad;
-        hi += pad;
-    }
-    let bins = 40usize;
-    let width = (hi - lo) / bins as f64;
-    let mut counts = vec![0usize; bins];
-    for x in &v {
-        let k = (((x - lo) / width) as usize).min(bins - 1);
-        counts[k] += 1;
-    }
-    let top = counts.iter().copied().max().unwrap_or(1).max(1) as f64 * 1.1;
-    let mut chart = ChartBuilder::on(area)
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(55)
-        .build_cartesian_2d(lo..hi, 0.0..top)?;
-    chart
-        .configure_mesh()
-        .x_desc(label)
-        .y_desc("contingencies")
-        .label_style(("sans-serif", 14))
-        .draw()?;
-    chart.draw_series(counts.iter().enumerate().map(|(k, &c)| {
-        let x0 = lo + k as f64 * width;
-        Rectangle::new([(x0, 0.0), (x0 + width, c as f64)], BLUE.mix(0.6).filled())
-    }))?;
-    Ok(())
-}
-
-/// A bar chart of fractions.
-struct Bars {
-    title: String,
-    bars: Vec<(String, f64)>,
-}
-
-impl Figure for Bars {
-    fn size(&self) -> (u32, u32) {
-        (700, 420)
-    }
-
-    fn render<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), PlotError>
-    where
-        DB::ErrorType: 'static,
-    {
-        root.fill(&WHITE)?;
-        let root = root.titled(&self.title, ("sans-serif", 20))?;
-        let n = self.bars.len().max(1);
-        let mut chart = ChartBuilder::on(&root)
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(55)
-            .build_cartesian_2d(0.0..n as f64, 0.0..100.0)?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_label_formatter(&|_| String::new())
-            .y_desc("win rate [%]")
-            .label_style(("sans-serif", 14))
-            .draw()?;
-        chart.draw_series(self.bars.iter().enumerate().map(|(k, (_, f))| {
-            let x = k as f64;
-            Rectangle::new(
-                [(x + 0.2, 0.0), (x + 0.8, 100.0 * f)],
-                BLUE.mix(0.6).filled(),
-            )
-        }))?;
-        chart.draw_series(self.bars.iter().enumerate().map(|(k, (name, f))| {
-            Text::new(
-                format!("{name}: {:.1} %", 100.0 * f),
-                (k as f64 + 0.22, (100.0 * f + 3.0).min(97.0)),
-                ("sans-serif", 15),
-            )
-        }))?;
-        Ok(())
-    }
 }
