@@ -297,6 +297,8 @@ pub struct BarPanel {
     pub y_desc: String,
     /// Values per group, then per series.
     pub values: Vec<Vec<f64>>,
+    /// Decimals of the value labels.
+    pub decimals: usize,
 }
 
 /// Grouped bar charts sharing groups (x axis) and series (colours, legend), one panel per
@@ -312,8 +314,6 @@ pub struct GroupedBars {
     pub series: Vec<String>,
     /// Panels, top to bottom.
     pub panels: Vec<BarPanel>,
-    /// Decimals of the value labels.
-    pub decimals: usize,
 }
 
 impl Figure for GroupedBars {
@@ -350,8 +350,11 @@ impl GroupedBars {
         let all: Vec<f64> = finite_sorted(&panel.values.concat());
         let lo = all.first().copied().unwrap_or(0.0).min(0.0);
         let hi = all.last().copied().unwrap_or(1.0).max(0.0);
-        let (lo, hi) = padded(lo, hi, 0.15, 1e-3);
-        let (lo, hi) = (if lo > 0.0 { 0.0 } else { lo }, hi);
+        let (plo, phi) = padded(lo, hi, 0.15, 1e-3);
+        // Bars start at 0: no empty band below 0 when every value is ≥ 0 (nor above when
+        // every value is ≤ 0 and some is below).
+        let lo = if lo >= 0.0 { 0.0 } else { plo };
+        let hi = if hi <= 0.0 && lo < 0.0 { 0.0 } else { phi };
         // Group k is centred on x = k.
         let mut chart = ChartBuilder::on(area)
             .margin(14)
@@ -391,7 +394,7 @@ impl GroupedBars {
                 .legend(move |(x, y)| {
                     Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
                 });
-            let decimals = self.decimals;
+            let decimals = panel.decimals;
             let labels = panel.values.iter().enumerate().filter_map(|(k, row)| {
                 let v = *row.get(j)?;
                 v.is_finite().then(|| {

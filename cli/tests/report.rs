@@ -306,7 +306,11 @@ fn one_level_one_decision_still_plots() {
     assert_eq!(s["by_load_scale"][0]["strict_gain"], 1);
     assert!(out.join("strict_gain_share.png").is_file());
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(!md.contains("pooled"), "one level: nothing pooled");
+    assert!(
+        !md.contains("all levels (pooled)"),
+        "one level: nothing pooled"
+    );
+    assert!(md.contains("operating-point sample"), "op samples noted");
 }
 
 #[test]

@@ -661,13 +661,14 @@ fn plots(
                 BarPanel {
                     y_desc: "V_switch − V_fixed".into(),
                     values: with(|v| v.value_gain_mean),
+                    decimals: 3,
                 },
                 BarPanel {
                     y_desc: "served load gain [MVA]".into(),
                     values: with(|v| v.served_mva_gain_mean),
+                    decimals: 0,
                 },
             ],
-            decimals: 3,
         };
         save(&out.join("vs_fixed.png"), &fig)?;
         emit("vs_fixed.png", "Population gain against fixed policies", md);
@@ -751,8 +752,8 @@ fn plots(
             panels: vec![BarPanel {
                 y_desc: "win rate [%]".into(),
                 values,
+                decimals: 1,
             }],
-            decimals: 1,
         };
         save(&out.join("win_rates.png"), &fig)?;
         emit("win_rates.png", "Win rates", md);
