@@ -149,7 +149,7 @@ where
             hi = hi.max(v);
         }
     }
-    if !(lo < hi) {
+    if lo.is_nan() || hi.is_nan() || lo >= hi {
         (lo, hi) = (lo.min(0.0) - 0.5, hi.max(0.0) + 0.5);
         if !lo.is_finite() {
             (lo, hi) = (0.0, 1.0);
