@@ -384,22 +384,27 @@ impl Simulation {
         }
         let (status, meta) = (self.dae.status(), self.dae.meta());
         let y = &self.state.y;
+        // Squared magnitudes: no square root per bus and step.
+        let (hi2, lo2) = (c.v_max_pu * c.v_max_pu, c.v_min_pu * c.v_min_pu);
         for (b, since) in w.low_since.iter_mut().enumerate() {
             if !status.bus_live[b] {
                 *since = f64::NAN;
                 continue;
             }
-            let v = y[2 * b].hypot(y[2 * b + 1]);
-            let bus = meta.bus_number[b];
-            if v > c.v_max_pu {
-                return Some(CollapseCause::VoltageOutOfRange { bus, v });
+            let v2 = y[2 * b] * y[2 * b] + y[2 * b + 1] * y[2 * b + 1];
+            let cause = || CollapseCause::VoltageOutOfRange {
+                bus: meta.bus_number[b],
+                v: v2.sqrt(),
+            };
+            if v2 > hi2 {
+                return Some(cause());
             }
-            if v < c.v_min_pu {
+            if v2 < lo2 {
                 if since.is_nan() {
                     *since = t;
                 }
                 if t - *since >= c.v_min_hold_s {
-                    return Some(CollapseCause::VoltageOutOfRange { bus, v });
+                    return Some(cause());
                 }
             } else {
                 *since = f64::NAN;
