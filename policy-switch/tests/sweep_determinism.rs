@@ -26,8 +26,8 @@ fn repo() -> PathBuf {
 /// The issue's list: 24 random N-2 pairs of the paper data drawn with seed 7 (islanding by
 /// the I policy, load shedding by LS, relay cascades that delay the first dispatch to
 /// 1.6–9.5 s in 2-25/12-11, 16-17/25-37, 21-22/26-29 and others).
-fn base() -> (SweepBase, Vec<Contingency>, Vec<usize>) {
-    let case = read_raw(&repo().join("cases/ieee39/ieee39_paper.raw")).unwrap();
+fn base(raw: &str, relays: relays::Settings) -> (SweepBase, Vec<Contingency>, Vec<usize>) {
+    let case = read_raw(&repo().join(raw)).unwrap();
     let dyn_data = read_dyr(&repo().join("cases/ieee39/ieee39_paper.dyr"), &case).unwrap();
     let pf = solve_ac(&case, &PfOptions::default()).unwrap();
     let built = build(&case, &dyn_data, &pf, &DynamicOptions::default()).unwrap();
@@ -40,7 +40,7 @@ fn base() -> (SweepBase, Vec<Contingency>, Vec<usize>) {
         dyn_data: Some(dyn_data),
         built,
         sim_opts: SimOptions::default(),
-        relays: relays::Settings::default(),
+        relays,
         limits: Some(limits),
         policies: build_policies("I,LS", Some(&levels)).unwrap(),
         config: MdpConfig::default(),
@@ -114,7 +114,7 @@ fn run(
 
 #[test]
 fn records_are_byte_identical_across_jobs_and_shard_splits() {
-    let (base, list, todo) = base();
+    let (base, list, todo) = base("cases/ieee39/ieee39_paper.raw", relays::Settings::default());
     let reference = run(&base, &list, &todo, 1, 1, false);
     assert_eq!(reference.len(), todo.len());
     // The same contingency alone and after others on one worker thread.
@@ -135,5 +135,24 @@ fn records_are_byte_identical_across_jobs_and_shard_splits() {
                 b.1
             );
         }
+    }
+}
+
+/// The same list on the paper data with load and generation ×1.10 and generator protection
+/// off (issue 14 item 6), where 4 of the 24 collapse (declared by the collapse criteria).
+#[test]
+fn collapsing_contingencies_are_byte_identical_across_shard_splits() {
+    let settings = relays::Settings::read(&repo().join("tests/data/relays_no_generator.toml"));
+    let (base, list, todo) = base("tests/data/ieee39_paper_x110.raw", settings.unwrap());
+    let reference = run(&base, &list, &todo, 1, 1, false);
+    let collapsed = reference
+        .iter()
+        .filter(|r| r.1.contains("\"outcome\":\"collapsed\""))
+        .count();
+    assert!(collapsed >= 1, "the list has collapses");
+    let other = run(&base, &list, &todo, 2, 3, true);
+    assert_eq!(other.len(), reference.len());
+    for (a, b) in reference.iter().zip(&other) {
+        assert!(a.1 == b.1, "record {} differs\n{}\n{}", a.0, a.1, b.1);
     }
 }
