@@ -404,6 +404,9 @@ pub struct ExperimentRecord {
     pub band_ok: bool,
     /// Collapsed numerically.
     pub collapsed: bool,
+    /// Why the simulation was declared collapsed (docs/grid-dae.md, "Collapse").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collapse_cause: Option<grid_model::dynamics::sim::CollapseCause>,
     /// Buses lost at the end.
     pub buses_lost: usize,
     /// Generators lost at the end.
@@ -429,6 +432,7 @@ impl ExperimentRecord {
             served_mva: counted_load_mva(end),
             band_ok: end.band_ok,
             collapsed: end.collapsed,
+            collapse_cause: end.collapse_cause.clone(),
             buses_lost: end.buses_lost,
             generators_lost: end.generators_lost,
             full_loads_lost: end.full_loads_lost,
