@@ -9,6 +9,9 @@
 //! constant-power [`Load`] with id `"1"`; a nonzero Gs/Bs becomes a [`Shunt`]; a branch with
 //! TAP 0 gets tap 1.0, and a nonzero tap or shift makes it a [`BranchKind::Transformer`];
 //! bus type 4 is [`BusType::Isolated`]; several generators at one bus get ids "1", "2", ….
+//! Non-physical values: `Inf` only in limit columns, MBASE 0 is baseMVA and negative an
+//! error, a generator on a type-4 bus is out of service and a line with R = 0 and
+//! |X| < [`THRSHZ`] becomes a jumper of X = THRSHZ (both with a warning).
 
 use std::collections::HashMap;
 use std::path::Path;

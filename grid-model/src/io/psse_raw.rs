@@ -2,7 +2,8 @@
 //!
 //! The revision comes from the first record (`IC, SBASE, REV, XFRRAT, NXFRAT, BASFRQ`); lines
 //! starting with `@!` (v34/v35 column headers) are ignored everywhere. Sections follow in the
-//! order of the revision and end with a record starting with `0`; `Q` ends the file.
+//! order of the revision and end with a record starting with `0`; `Q` ends the file (with a
+//! warning naming file:line when it comes before the generator and branch sections end).
 //! Fields are separated by commas and/or blanks, strings are quoted with `'` (or `"`), and `/`
 //! outside quotes starts a comment.
 //!
@@ -24,6 +25,8 @@
 //!   in a warning) and three two-winding branches from each winding bus to the star bus.
 //! - generator step-up data RT/XT/GTAP are not modelled (a warning lists the machines that have them).
 //! - generators at IDE 1 (load) or IDE 4 (isolated) buses are out of service, as in PSS/E.
+//! - MBASE blank or 0 is SBASE; a negative MBASE is an error. A line with R = 0 and
+//!   |X| < [`THRSHZ`] is kept as a jumper of X = THRSHZ (warning).
 //! - switched shunts enter at BINIT as a [`Shunt`] with id `SW`.
 //! - v34 files are read with the v35 record layouts (generator NREG/BASLOD, 12 branch and
 //!   winding ratings, branch NAME, switched-shunt ID), and v35's system-wide data is skipped.
