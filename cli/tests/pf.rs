@@ -101,3 +101,44 @@ fn diverging_case_exits_nonzero_with_json() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bus"), "{err}");
 }
+
+/// A RAW file whose bus section holds a `Q` (end of data): a warning naming file:line, and
+/// the power flow of the one bus left is an error (exit ≠ 0), not a converged case at
+/// Vm = 0. `simulate` fails the same way.
+#[test]
+fn q_inside_the_bus_section_warns_and_pf_fails() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let text = std::fs::read_to_string(root.join("grid-model/tests/data/bad/ok_base.raw")).unwrap();
+    let dir = std::env::temp_dir().join(format!("gridswitch-q-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let raw = dir.join("cut.raw");
+    std::fs::write(&raw, text.replacen("2,'TWO'", "Q\n2,'TWO'", 1)).unwrap();
+    let out = gridswitch().arg("pf").arg(&raw).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("cut.raw:5: Q (end of data) inside the bus section"),
+        "{err}"
+    );
+    assert!(
+        err.contains("no in-service generator or swing bus"),
+        "{err}"
+    );
+    let dyr = dir.join("empty.dyr");
+    std::fs::write(&dyr, "").unwrap();
+    let out = gridswitch()
+        .arg("simulate")
+        .arg(&raw)
+        .arg("--dyr")
+        .arg(&dyr)
+        .args(["--tf", "0.1"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(
+        err.contains("no in-service generator or swing bus"),
+        "{err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
