@@ -20,9 +20,9 @@ pub struct Rollout<R> {
     pub admissible: bool,
 }
 
-/// Runs policy `p` from `s0` to the horizon. A policy with no action at `s0` itself is
-/// inadmissible there (switching never picks it); its rollout is then the system under
-/// protection alone, which is what "always p" gives an operator.
+/// Runs policy `p` from `s0` to the horizon. A policy with no action in a state lets that
+/// stage run under protection alone ("wait until p applies"), so its value, and what
+/// switching may choose, includes the actions it takes later.
 pub fn rollout<M: Mdp>(
     mdp: &M,
     w: &mut M::Worker,
@@ -45,16 +45,14 @@ pub fn rollout_states<M: Mdp>(
     let mut states = Vec::new();
     let mut stages = Vec::new();
     let mut s = s0.clone();
-    let mut admissible = true;
+    let admissible = true;
     while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
         let step = if mdp.needs_action(&s) {
             match mdp.advance(w, &s, p, stream)? {
-                Step::Unavailable => {
-                    // No action at the first dispatch: inadmissible for switching, but the
-                    // trajectory (protection alone) still runs to the horizon.
-                    admissible &= !stages.is_empty();
-                    mdp.idle(w, &s, stream)?
-                }
+                // No action now (GR with no over-frequency island, I past its last
+                // level): the stage runs under protection alone and the policy acts again
+                // once it has something to do.
+                Step::Unavailable => mdp.idle(w, &s, stream)?,
                 step => step,
             }
         } else {
