@@ -7,6 +7,7 @@ pub mod grid;
 pub mod initial_pf;
 pub mod measure;
 pub mod models;
+pub mod output;
 pub mod registry;
 pub mod sim;
 pub mod substitute;

@@ -1,0 +1,99 @@
+use super::channels::{parse_spec, ChannelError, Selection};
+use super::*;
+
+#[test]
+fn specs_parse_names_ranges_and_continuations() {
+    let items = parse_spec("omega, V:1-39,delta:30,31,p_branch:16-19,16-17-2,theta").unwrap();
+    let got: Vec<(&str, &Selection)> = items.iter().map(|i| (i.channel, &i.selection)).collect();
+    assert_eq!(
+        got,
+        vec![
+            ("omega", &Selection::All),
+            ("V", &Selection::Buses(vec![(1, 39)])),
+            ("delta", &Selection::Buses(vec![(30, 30), (31, 31)])),
+            (
+                "p_branch",
+                &Selection::Branches(vec![(16, 19, None), (16, 17, Some("2".into()))])
+            ),
+            ("theta", &Selection::All),
+        ]
+    );
+    let d = parse_spec("default").unwrap();
+    let names: Vec<&str> = d.iter().map(|i| i.channel).collect();
+    assert_eq!(names, ["delta", "omega", "efd", "pm", "V"]);
+}
+
+#[test]
+fn bad_specs_say_what_is_wrong() {
+    let e = parse_spec("omega,speed").unwrap_err();
+    assert!(
+        matches!(&e, ChannelError::Unknown(n) if n == "speed"),
+        "{e}"
+    );
+    assert!(e.to_string().starts_with("unknown channel `speed`"));
+    let e = parse_spec("V:5-1").unwrap_err().to_string();
+    assert_eq!(e, "channel `V`: bad selection `5-1`: a range is LOW-HIGH");
+    let e = parse_spec("V:x").unwrap_err().to_string();
+    assert_eq!(e, "channel `V`: bad selection `x`: expected a bus number");
+    let e = parse_spec("p_branch:16").unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "channel `p_branch`: bad selection `16`: a branch is FROM-TO or FROM-TO-CKT"
+    );
+    assert!(matches!(
+        parse_spec("omega,30"),
+        Err(ChannelError::Selection { .. })
+    ));
+    assert!(matches!(parse_spec("12"), Err(ChannelError::Unknown(_))));
+    assert!(matches!(parse_spec(" , "), Err(ChannelError::Empty(_))));
+    assert!(matches!(
+        parse_spec("default:3"),
+        Err(ChannelError::Selection { .. })
+    ));
+}
+
+#[test]
+fn strides_come_from_multiples_of_the_step() {
+    assert_eq!(Stride::from_dt(0.05, 1.0 / 120.0).unwrap().every, 6);
+    assert_eq!(Stride::from_dt(1.0 / 120.0, 1.0 / 120.0).unwrap().every, 1);
+    assert!(Stride::from_dt(0.01, 1.0 / 120.0).is_err());
+    assert!(Stride::from_dt(0.0, 1.0 / 120.0).is_err());
+    assert!(Stride::from_dt(f64::NAN, 1.0 / 120.0).is_err());
+}
+
+#[test]
+fn csv_rows_read_back_exactly() {
+    let names = vec!["a".to_string(), "b".to_string()];
+    let mut sink = CsvSink::new(Vec::new());
+    sink.begin(&names).unwrap();
+    let rows = [
+        (0.0, [1.0, -0.0]),
+        (1.0 / 120.0, [std::f64::consts::PI, 1e-300]),
+        (0.1 + 0.2, [f64::MAX, 123456.789e10]),
+    ];
+    for (t, v) in &rows {
+        sink.row(*t, v).unwrap();
+    }
+    sink.finish().unwrap();
+    let text = String::from_utf8(sink.into_inner()).unwrap();
+    let back = Trajectory::parse_csv(&text, std::path::Path::new("x")).unwrap();
+    assert_eq!(back.names, names);
+    for (r, (t, v)) in rows.iter().enumerate() {
+        assert_eq!(back.t[r].to_bits(), t.to_bits());
+        assert_eq!(back.values[2 * r].to_bits(), v[0].to_bits());
+        assert_eq!(back.values[2 * r + 1].to_bits(), v[1].to_bits());
+    }
+}
+
+#[test]
+fn decimated_copies_stay_bounded() {
+    let mut d = Decimated::new(&["V_"], 10);
+    d.begin(&["omega_1".into(), "V_1".into()]).unwrap();
+    for k in 0..10_000 {
+        d.row(k as f64, &[0.0, k as f64]).unwrap();
+    }
+    assert!(d.traj.len() < 20 && d.traj.len() >= 10, "{}", d.traj.len());
+    assert_eq!(d.traj.names, ["V_1"]);
+    assert_eq!(d.traj.t[0], 0.0);
+    assert!(d.traj.t.windows(2).all(|w| w[1] > w[0]));
+}
