@@ -72,9 +72,20 @@ pub struct SimulateArgs {
     /// power). Default: every load constant impedance.
     #[arg(long, value_parser = parse_conl)]
     pub conl: Option<grid_model::dynamics::models::load::LoadConversion>,
-    /// Trajectory CSV.
+    /// Trajectory file, streamed as the run advances: `.parquet` for Parquet (zstd, file
+    /// metadata naming case, DYR, events, version), anything else CSV. Repeatable.
     #[arg(long)]
-    pub out: Option<PathBuf>,
+    pub out: Vec<PathBuf>,
+    /// Channels to write, e.g. `omega,V:1-39,theta,delta:30,31,pe,p_branch:16-19` (README,
+    /// "Trajectory channels"). Default `delta,omega,efd,pm,V`. Repeatable.
+    #[arg(long)]
+    pub channels: Vec<String>,
+    /// Write every N-th step (event instants and the last instant are always written).
+    #[arg(long, conflicts_with = "out_dt")]
+    pub out_every: Option<u64>,
+    /// Write every DT seconds (a multiple of the step; event instants always written).
+    #[arg(long)]
+    pub out_dt: Option<f64>,
     /// Plot of rotor speeds and bus voltages (`.svg` or `.png`).
     #[arg(long)]
     pub plot: Option<PathBuf>,

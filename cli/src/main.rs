@@ -3,6 +3,7 @@
 mod args;
 mod cmd;
 mod engine;
+mod output;
 mod plot;
 
 use std::process::ExitCode;

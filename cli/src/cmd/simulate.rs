@@ -1,13 +1,13 @@
 //! `gridswitch simulate`: a time-domain run of a RAW/MATPOWER case with DYR dynamics.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 use anyhow::{bail, Context};
 use grid_model::dynamics::build::{BuiltModel, DynamicOptions, LoadModel};
 use grid_model::dynamics::event::EventSpec;
+use grid_model::dynamics::output::{self, Decimated, Sink, Streamer, Stride};
 use grid_model::dynamics::sim::{SimError, SimOptions, Simulation};
-use grid_model::dynamics::trajectory::Trajectory;
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::read_case;
 
@@ -121,6 +121,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     if !(tf.is_finite() && tf > 0.0) {
         bail!("--tf must be > 0");
     }
+    let channel_spec = if args.channels.is_empty() {
+        output::DEFAULT_CHANNELS.to_string()
+    } else {
+        args.channels.join(",")
+    };
+    let channel_items = output::parse_spec(&channel_spec).context("--channels")?;
     let t_build = Instant::now();
     let opts = DynamicOptions {
         swing: args.swing.into(),
@@ -147,10 +153,41 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     }
     let build_seconds = t_build.elapsed().as_secs_f64();
 
+    let stride = match (args.out_every, args.out_dt) {
+        (Some(0), _) => bail!("--out-every must be at least 1"),
+        (Some(every), _) => Stride { every },
+        (None, Some(dt)) => Stride::from_dt(dt, step).map_err(anyhow::Error::msg)?,
+        (None, None) => Stride::default(),
+    };
+    let metadata = file_metadata(args, &case, &events, &channel_spec, step, tf);
+    let sinks = args
+        .out
+        .iter()
+        .map(|p| crate::output::open_sink(p, &metadata))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let mut plot_rows = Decimated::new(&["omega_", "V_"], 2000);
+    let mut streams = Vec::new();
+    if !sinks.is_empty() {
+        let set = output::resolve(&channel_items, &case, &sim).context("--channels")?;
+        streams.push(Streamer::new(set, stride, sinks).context("starting the output")?);
+    }
+    if args.plot.is_some() {
+        let set = output::resolve(&output::parse_spec("omega,V")?, &case, &sim)?;
+        let sinks: Vec<Box<dyn Sink + '_>> = vec![Box::new(&mut plot_rows)];
+        streams.push(Streamer::new(set, Stride::default(), sinks)?);
+    }
+
     let t_run = Instant::now();
-    let mut traj = Trajectory::default();
+    let mut observe = |s: &Simulation| {
+        let mut ok = true;
+        for st in &mut streams {
+            ok &= st.observe(s);
+        }
+        ok
+    };
+    observe(&sim);
     let result = match &args.relays {
-        None => sim.run_recording(tf, &mut traj),
+        None => sim.run_until(tf, &mut observe).map(|_| ()),
         Some(path) => run_protected(
             args,
             path,
@@ -158,21 +195,32 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
             &dyr_data(&args.dyr, &case)?,
             &mut sim,
             tf,
-            &mut traj,
+            |s| {
+                observe(s);
+            },
         )?,
     };
     let wall_seconds = t_run.elapsed().as_secs_f64();
+    let mut streams = streams.into_iter();
+    if !args.out.is_empty() {
+        if let Some(st) = streams.next() {
+            let names: Vec<String> = args.out.iter().map(|p| p.display().to_string()).collect();
+            st.finish()
+                .with_context(|| format!("cannot write {}", names.join(", ")))?;
+        }
+    }
+    if let Some(st) = streams.next() {
+        st.finish()?;
+    }
+    drop(streams);
     let stats = sim.stats();
     let (outcome, cause) = match &result {
         Ok(()) => ("completed", None),
         Err(SimError::Collapse { cause, .. }) => ("collapsed", Some(cause.to_string())),
         Err(e) => ("failed", Some(e.to_string())),
     };
-    if let Some(path) = &args.out {
-        write_csv(path, &traj)?;
-    }
     if let Some(path) = &args.plot {
-        crate::plot::trajectory_plot(path, &traj, &case.name)
+        crate::plot::trajectory_plot(path, &plot_rows.traj, &case.name)
             .with_context(|| format!("cannot write plot {}", path.display()))?;
     }
     let summary = Summary {
@@ -227,7 +275,7 @@ fn run_protected(
     dyn_data: &grid_model::io::dyr::DynamicData,
     sim: &mut Simulation,
     tf: f64,
-    traj: &mut Trajectory,
+    mut on_step: impl FnMut(&Simulation),
 ) -> anyhow::Result<Result<(), SimError>> {
     let settings = if settings_path.as_os_str() == "default" {
         relays::Settings::default()
@@ -242,7 +290,6 @@ fn run_protected(
         None => None,
     };
     let mut prot = relays::Protection::new(case, sim, Some(dyn_data), &settings, limits.as_ref())?;
-    let mut rec = sim.start_recording(traj);
     let mut events = Vec::new();
     let end = prot.run_until_observed(
         sim,
@@ -257,7 +304,7 @@ fn run_protected(
             );
             events.push(e.clone());
         },
-        |s| rec.record(s, traj),
+        |s| on_step(s),
     )?;
     if let Some(p) = &args.events_log {
         let f =
@@ -297,12 +344,33 @@ fn run_protected(
     })
 }
 
-fn write_csv(path: &PathBuf, traj: &Trajectory) -> anyhow::Result<()> {
-    let file =
-        std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut w = std::io::BufWriter::new(file);
-    traj.write_csv(&mut w)
-        .with_context(|| format!("cannot write {}", path.display()))
+/// Key-value metadata of a Parquet trajectory: what was run, with which gridswitch.
+fn file_metadata(
+    args: &SimulateArgs,
+    case: &Case,
+    events: &[EventSpec],
+    channels: &str,
+    step: f64,
+    tf: f64,
+) -> Vec<(String, String)> {
+    let events: Vec<String> = events.iter().map(|e| e.to_string()).collect();
+    [
+        ("gridswitch_version", env!("CARGO_PKG_VERSION").to_string()),
+        ("case", args.case.display().to_string()),
+        ("case_name", case.name.clone()),
+        ("dyr", args.dyr.display().to_string()),
+        ("events", events.join(";")),
+        ("channels", channels.to_string()),
+        ("step", ryu::Buffer::new().format(step).to_string()),
+        ("tf", ryu::Buffer::new().format(tf).to_string()),
+        (
+            "load_scale",
+            ryu::Buffer::new().format(args.load_scale).to_string(),
+        ),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v))
+    .collect()
 }
 
 #[cfg(test)]
