@@ -31,7 +31,9 @@ def read(path):
         for k, v in meta.items():
             print(f"  {k.decode()}: {v.decode()}")
         return pd.read_parquet(path, engine="pyarrow")
-    # float_precision="round_trip" parses the shortest forms exactly.
+    # Shortest round-trip forms parse exactly with the round-trip parser (pandas 3's default).
+    if int(pd.__version__.split(".")[0]) >= 3:
+        return pd.read_csv(path)
     return pd.read_csv(path, float_precision="round_trip")
 
 

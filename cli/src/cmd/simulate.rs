@@ -167,8 +167,9 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut plot_rows = Decimated::new(&["omega_", "V_"], 2000);
     let mut streams = Vec::new();
+    // Resolved even without a file, so a wrong spec is reported either way.
+    let set = output::resolve(&channel_items, &case, &sim).context("--channels")?;
     if !sinks.is_empty() {
-        let set = output::resolve(&channel_items, &case, &sim).context("--channels")?;
         streams.push(Streamer::new(set, stride, sinks).context("starting the output")?);
     }
     if args.plot.is_some() {
