@@ -15,7 +15,7 @@ use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 
 /// Bytes of rows a Parquet writer buffers before it writes a row group.
-const ROW_GROUP_BYTES: usize = 16 << 20;
+const ROW_GROUP_BYTES: usize = 64 << 20;
 
 /// Opens a trajectory file: `.parquet` (or `.pq`) for Parquet with `metadata` as file
 /// key-value metadata, anything else CSV.
