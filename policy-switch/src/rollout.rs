@@ -21,7 +21,8 @@ pub struct Rollout<R> {
 }
 
 /// Runs policy `p` from `s0` to the horizon. A policy with no action at `s0` itself is
-/// inadmissible there.
+/// inadmissible there (switching never picks it); its rollout is then the system under
+/// protection alone, which is what "always p" gives an operator.
 pub fn rollout<M: Mdp>(
     mdp: &M,
     w: &mut M::Worker,
@@ -29,17 +30,31 @@ pub fn rollout<M: Mdp>(
     p: usize,
     stream: Option<StreamKey>,
 ) -> Result<Rollout<M::Record>, SwitchError> {
+    Ok(rollout_states(mdp, w, s0, p, stream)?.0)
+}
+
+/// [`rollout`], also returning the state after each stage (for a caller that continues
+/// from them).
+pub fn rollout_states<M: Mdp>(
+    mdp: &M,
+    w: &mut M::Worker,
+    s0: &M::State,
+    p: usize,
+    stream: Option<StreamKey>,
+) -> Result<(Rollout<M::Record>, Vec<M::State>), SwitchError> {
+    let mut states = Vec::new();
     let mut stages = Vec::new();
     let mut s = s0.clone();
     let mut admissible = true;
     while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
         let step = if mdp.needs_action(&s) {
             match mdp.advance(w, &s, p, stream)? {
-                Step::Unavailable if stages.is_empty() => {
-                    admissible = false;
-                    break;
+                Step::Unavailable => {
+                    // No action at the first dispatch: inadmissible for switching, but the
+                    // trajectory (protection alone) still runs to the horizon.
+                    admissible &= !stages.is_empty();
+                    mdp.idle(w, &s, stream)?
                 }
-                Step::Unavailable => mdp.idle(w, &s, stream)?,
                 step => step,
             }
         } else {
@@ -48,17 +63,19 @@ pub fn rollout<M: Mdp>(
         match step {
             Step::Advanced(next, record) => {
                 stages.push(record);
+                states.push((*next).clone());
                 s = *next;
             }
             Step::NotNeeded | Step::Unavailable | Step::Collapsed => break,
         }
     }
     let value = mdp.value(s0, &stages);
-    Ok(Rollout {
+    let r = Rollout {
         stages,
         value,
         admissible,
-    })
+    };
+    Ok((r, states))
 }
 
 /// The estimate of one policy's value from a state.

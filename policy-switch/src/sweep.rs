@@ -32,8 +32,8 @@ use crate::budget::Budget;
 use crate::error::SwitchError;
 use crate::mdp::{MdpConfig, MdpState, StageRecord, StreamKey, World, WorldSpec};
 use crate::reward::{counted_load_mva, value};
-use crate::rollout::{rollout, Estimate};
-use crate::switching::{switch_from, SwitchConfig};
+use crate::rollout::rollout_states;
+use crate::switching::{switch, switch_known, SwitchConfig};
 
 /// Errors of a sweep, its output files and the merge.
 #[derive(Debug, thiserror::Error)]
@@ -404,6 +404,9 @@ pub struct ExperimentRecord {
     pub band_ok: bool,
     /// Collapsed numerically.
     pub collapsed: bool,
+    /// Why the simulation was declared collapsed (docs/grid-dae.md, "Collapse").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub collapse_cause: Option<grid_model::dynamics::sim::CollapseCause>,
     /// Buses lost at the end.
     pub buses_lost: usize,
     /// Generators lost at the end.
@@ -429,6 +432,7 @@ impl ExperimentRecord {
             served_mva: counted_load_mva(end),
             band_ok: end.band_ok,
             collapsed: end.collapsed,
+            collapse_cause: end.collapse_cause.clone(),
             buses_lost: end.buses_lost,
             generators_lost: end.generators_lost,
             full_loads_lost: end.full_loads_lost,
@@ -643,25 +647,23 @@ fn evaluate(
     let mut best_single = f64::NEG_INFINITY;
     let mut known = Vec::with_capacity(names.len());
     for (p, name) in names.iter().enumerate() {
-        let r = rollout(&world, &mut w, &s0, p, Some(real))?;
+        let (r, states) = rollout_states(&world, &mut w, &s0, p, Some(real))?;
         best_single = best_single.max(r.value);
-        known.push(Estimate {
-            policy: name.clone(),
-            mean: if r.admissible { r.value } else { f64::NAN },
-            std: 0.0,
-            rollouts: 1,
-            admissible: r.admissible,
-        });
         experiments.insert(
             name.clone(),
             ExperimentRecord::of_stages(&world, &s0, &r.stages, 0),
         );
+        known.push((r, states));
     }
     let mut theorem1_gap = None;
     if names.len() > 1 {
-        // Deterministic: the single-policy rollouts are the first decision's exact estimates.
-        let first = (!world.config().exogenous.is_on()).then_some(known);
-        let run = switch_from(&world, &mut w, &s0, &all, &cfg.switch, first)?;
+        let run = if world.config().exogenous.is_on() {
+            switch(&world, &mut w, &s0, &all, &cfg.switch)?
+        } else {
+            // Deterministic: the single-policy rollouts are the first decision's exact
+            // estimates, and the chosen one's stages are the real trajectory's.
+            switch_known(&world, &mut w, &s0, &all, &cfg.switch, &known)?
+        };
         let used = run
             .decisions
             .iter()

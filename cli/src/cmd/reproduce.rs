@@ -560,7 +560,7 @@ fn write_scenario(
             let row: Vec<f64> = d.estimates.iter().map(|x| x.mean).collect();
             traj.push(d.t, &row);
         }
-        if traj.len() > 0 {
+        if !traj.is_empty() {
             let file = format!("{prefix}decisions.png");
             save(
                 &out.join(&file),

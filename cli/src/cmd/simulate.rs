@@ -7,10 +7,9 @@ use anyhow::{bail, Context};
 use grid_model::dynamics::build::{BuiltModel, DynamicOptions, LoadModel};
 use grid_model::dynamics::event::EventSpec;
 use grid_model::dynamics::output::{self, Decimated, Sink, Streamer, Stride};
-use grid_model::dynamics::sim::{SimError, SimOptions, Simulation};
+use grid_model::dynamics::sim::{CollapseCause, SimError, SimOptions, Simulation};
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::read_case;
-
 use grid_model::Case;
 use serde::{Deserialize, Serialize};
 
@@ -41,6 +40,8 @@ struct Summary {
     tf: f64,
     step: f64,
     cause: Option<String>,
+    /// The collapse's cause as data (`{"kind": "voltage_out_of_range", "bus": …, "v": …}`).
+    collapse_cause: Option<CollapseCause>,
     steps: u64,
     newton_iterations: u64,
     jacobian_evaluations: u64,
@@ -215,10 +216,12 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     }
     drop(streams);
     let stats = sim.stats();
-    let (outcome, cause) = match &result {
-        Ok(()) => ("completed", None),
-        Err(SimError::Collapse { cause, .. }) => ("collapsed", Some(cause.to_string())),
-        Err(e) => ("failed", Some(e.to_string())),
+    let (outcome, cause, collapse_cause) = match &result {
+        Ok(()) => ("completed", None, None),
+        Err(SimError::Collapse { cause, .. }) => {
+            ("collapsed", Some(cause.to_string()), Some(cause.clone()))
+        }
+        Err(e) => ("failed", Some(e.to_string()), None),
     };
     if let Some(path) = &args.plot {
         crate::plot::trajectory_plot(path, &plot_rows.traj, &case.name)
@@ -230,6 +233,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
         tf,
         step,
         cause: cause.clone(),
+        collapse_cause,
         steps: stats.steps,
         newton_iterations: stats.newton_iterations,
         jacobian_evaluations: stats.jacobian_evaluations,
@@ -339,9 +343,13 @@ fn run_protected(
     );
     Ok(match end {
         relays::RunEnd::Completed => Ok(()),
-        relays::RunEnd::Collapsed(t) => {
-            Err(SimError::Invalid(format!("collapsed at t = {t:.4} s")))
-        }
+        relays::RunEnd::Collapsed(t) => match prot.collapse_cause() {
+            Some(cause) => Err(SimError::Collapse {
+                t,
+                cause: cause.clone(),
+            }),
+            None => Err(SimError::Invalid(format!("collapsed at t = {t:.4} s"))),
+        },
     })
 }
 

@@ -30,7 +30,7 @@
 
 use std::path::Path;
 
-use super::ParseError;
+use super::{ParseError, THRSHZ};
 use crate::case::{Area, Branch, BranchKind, Bus, BusType, Case, Generator, Load, Shunt};
 
 /// Reads a PSS/E RAW file.
@@ -302,9 +302,13 @@ struct Parser<'a> {
     /// Bus types by index (IDE as read), for generator status.
     ide: Vec<BusType>,
     quit: bool,
+    /// Where `Q` (end of data) was read inside a section: line and section.
+    quit_at: Option<(usize, Section)>,
     xfmr3: Vec<PendingStar>,
     gsu: Vec<String>,
     gen_off_bus: Vec<String>,
+    /// Lines of zero-impedance branches kept with X = THRSHZ.
+    zero_z: Vec<usize>,
 }
 
 /// A three-winding transformer waiting for its star bus (buses are numbered after the file).
@@ -338,9 +342,11 @@ impl<'a> Parser<'a> {
             case: Case::new(name, 100.0),
             ide: Vec::new(),
             quit: false,
+            quit_at: None,
             xfmr3: Vec::new(),
             gsu: Vec::new(),
             gen_off_bus: Vec::new(),
+            zero_z: Vec::new(),
         }
     }
 
@@ -355,6 +361,7 @@ impl<'a> Parser<'a> {
             }
             self.section(sec)?;
         }
+        self.early_end();
         if !self.quit {
             let rest = self.lines[self.pos..]
                 .iter()
@@ -372,6 +379,37 @@ impl<'a> Parser<'a> {
             }
         }
         self.finish()
+    }
+
+    /// A warning when `Q` ended the data before the generator and branch sections were
+    /// complete: the rest of the network is missing, which a power flow alone would not show.
+    fn early_end(&mut self) {
+        let Some((line, sec)) = self.quit_at else {
+            return;
+        };
+        let order = Section::order(self.rev);
+        let at = order.iter().position(|s| *s == sec).unwrap_or(0);
+        let Some(branch) = order.iter().position(|s| *s == Section::Branch) else {
+            return;
+        };
+        if at > branch {
+            return;
+        }
+        let unread: Vec<&str> = order[at + 1..=branch].iter().map(|s| s.name()).collect();
+        let unread = match unread.len() {
+            0 => String::new(),
+            1 => format!("; the {} section is not read", unread[0]),
+            _ => format!("; the {} sections are not read", unread.join(", ")),
+        };
+        self.case.warnings.push(format!(
+            "{}:{line}: Q (end of data) inside the {} section{unread} \
+             ({} buses, {} generators, {} branches read)",
+            self.ctx.file.display(),
+            sec.name(),
+            self.case.buses.len(),
+            self.case.generators.len(),
+            self.case.branches.len(),
+        ));
     }
 
     fn next_line(&mut self) -> Option<(usize, &'a str)> {
@@ -485,6 +523,7 @@ impl<'a> Parser<'a> {
                 Some(&"0") => return Ok(None),
                 Some(t) if t.eq_ignore_ascii_case("Q") => {
                     self.quit = true;
+                    self.quit_at = Some((line, sec));
                     return Ok(None);
                 }
                 _ => {
@@ -665,7 +704,15 @@ impl<'a> Parser<'a> {
         } else {
             c.bus(&self.case, r, 7, "IREG")?
         };
+        // Blank or 0: SBASE (PSS/E's default); a negative machine base is an error.
         let mbase = c.num_or(r, 8 + o, "MBASE", s)?;
+        if mbase < 0.0 {
+            return Err(c.field_err(
+                r,
+                "MBASE",
+                format!("expected a positive machine base in MVA (0 = SBASE), found {mbase}"),
+            ));
+        }
         let (rt, xt) = (
             c.num_or(r, 11 + o, "RT", 0.0)?,
             c.num_or(r, 12 + o, "XT", 0.0)?,
@@ -704,10 +751,12 @@ impl<'a> Parser<'a> {
         let from = c.bus(&self.case, r, 0, "I")?;
         let to = c.bus(&self.case, r, 1, "J")?;
         let ckt = c.text_or(r, 2, "1");
-        let x = c.num(r, 4, "X")?;
+        let mut x = c.num(r, 4, "X")?;
         let rr = c.num_or(r, 3, "R", 0.0)?;
-        if rr == 0.0 && x == 0.0 {
-            return Err(c.field_err(r, "X", "expected a nonzero impedance (R = X = 0)"));
+        if rr == 0.0 && x.abs() < THRSHZ {
+            // PSS/E's zero-impedance line (jumper): kept with X = THRSHZ.
+            self.zero_z.push(r.line);
+            x = THRSHZ;
         }
         // v34+: NAME and RATE1..RATE12 replace RATEA..RATEC.
         let (rate, g) = if self.rev >= 34 { (7, 19) } else { (6, 9) };
@@ -950,6 +999,8 @@ impl<'a> Parser<'a> {
                 p.line, p.label
             ));
         }
+        let zero_z = std::mem::take(&mut self.zero_z);
+        super::zero_impedance_warning(&mut self.case, self.ctx.file, &zero_z);
         if !self.gsu.is_empty() {
             self.case.warnings.push(format!(
                 "{} generators have step-up transformer data RT/XT, which is not modelled: {}",
