@@ -37,7 +37,7 @@ pub use mdp::{
 };
 pub use process::Mdp;
 pub use reward::{counted_load_mva, stage_reward, terminal_reward, value, ValueKind};
-pub use rollout::{estimate, rollout, rollout_states, Estimate, Rollout};
+pub use rollout::{estimate, rollout, rollout_states, Estimate, Rollout, RolloutStates};
 pub use sweep::{
     at_points, branch_id, contingency_list, failed_point_record, merge_records, pending,
     read_records, run_contingency, run_sweep, trip_events, BaseLookup, Contingency, ContingencySet,

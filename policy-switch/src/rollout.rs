@@ -33,6 +33,9 @@ pub fn rollout<M: Mdp>(
     Ok(rollout_states(mdp, w, s0, p, stream)?.0)
 }
 
+/// A rollout with the state after each of its stages.
+pub type RolloutStates<R, S> = (Rollout<R>, Vec<S>);
+
 /// [`rollout`], also returning the state after each stage (for a caller that continues
 /// from them).
 pub fn rollout_states<M: Mdp>(
@@ -41,7 +44,7 @@ pub fn rollout_states<M: Mdp>(
     s0: &M::State,
     p: usize,
     stream: Option<StreamKey>,
-) -> Result<(Rollout<M::Record>, Vec<M::State>), SwitchError> {
+) -> Result<RolloutStates<M::Record, M::State>, SwitchError> {
     let mut states = Vec::new();
     let mut stages = Vec::new();
     let mut s = s0.clone();

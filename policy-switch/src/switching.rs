@@ -5,7 +5,7 @@ use crate::budget::{estimate_with, Budget};
 use crate::error::SwitchError;
 use crate::mdp::{Step, StreamKey, NONE};
 use crate::process::Mdp;
-use crate::rollout::{summarise, Estimate, Rollout};
+use crate::rollout::{summarise, Estimate, RolloutStates};
 
 /// Rollout settings of the switching engine.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -109,7 +109,7 @@ pub fn switch_known<M: Mdp>(
     s0: &M::State,
     set: &[usize],
     cfg: &SwitchConfig,
-    known: &[(Rollout<M::Record>, Vec<M::State>)],
+    known: &[RolloutStates<M::Record, M::State>],
 ) -> Result<SwitchRun<M::Record>, SwitchError> {
     if known.len() != set.len() || mdp.is_stochastic() {
         return Err(SwitchError::Config(
