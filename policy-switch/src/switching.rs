@@ -54,6 +54,17 @@ pub struct SwitchRun<R = crate::mdp::StageRecord> {
     pub value: f64,
 }
 
+impl<R> SwitchRun<R> {
+    fn empty() -> Self {
+        SwitchRun {
+            path: Vec::new(),
+            stages: Vec::new(),
+            decisions: Vec::new(),
+            value: 0.0,
+        }
+    }
+}
+
 /// Seed of the rollouts of decision `stage`, distinct from the real trajectory's streams.
 fn decision_seed(seed: u64, stage: usize) -> u64 {
     seed.wrapping_add(0xA076_1D64_78BD_642F_u64.wrapping_mul(stage as u64 + 1))
@@ -88,12 +99,7 @@ pub fn switch_from<M: Mdp>(
             "first-decision estimates do not match the policy set".into(),
         ));
     }
-    let mut run = SwitchRun {
-        path: Vec::new(),
-        stages: Vec::new(),
-        decisions: Vec::new(),
-        value: 0.0,
-    };
+    let mut run = SwitchRun::empty();
     continue_switch(mdp, w, s0, s0.clone(), set, cfg, first, &mut run)?;
     Ok(run)
 }
@@ -121,17 +127,12 @@ pub fn switch_known<M: Mdp>(
         .zip(known)
         .map(|(&p, (r, _))| summarise(mdp.policy_name(p), &[r.value], r.admissible))
         .collect();
-    let mut run = SwitchRun {
-        path: Vec::new(),
-        stages: Vec::new(),
-        decisions: Vec::new(),
-        value: 0.0,
-    };
     let best = argmax(&estimates);
     let needs = mdp.needs_action(s0) && !mdp.is_terminal(s0) && mdp.stage(s0) < mdp.horizon();
     let (Some(k), true) = (best, needs) else {
         return switch_from(mdp, w, s0, set, cfg, Some(estimates));
     };
+    let mut run = SwitchRun::empty();
     run.decisions.push(DecisionRecord {
         t: mdp.time(s0),
         stage: mdp.stage(s0),
@@ -144,15 +145,8 @@ pub fn switch_known<M: Mdp>(
         if j > 0 && mdp.needs_action(&s) {
             break;
         }
-        let name = mdp.record_policy(record);
-        let name = name.unwrap_or_else(|| {
-            if j == 0 {
-                mdp.policy_name(set[k])
-            } else {
-                NONE.into()
-            }
-        });
-        run.path.push(name);
+        let decided = (j == 0).then(|| mdp.policy_name(set[k]));
+        run.path.push(stage_name(mdp, record, decided));
         run.stages.push(record.clone());
         s = next.clone();
     }
@@ -188,20 +182,25 @@ fn continue_switch<M: Mdp>(
         let Step::Advanced(next, record) = step else {
             break;
         };
-        // A process whose records do not name their policy: the decision made at this stage.
-        let decided = || {
-            run.decisions
-                .last()
-                .filter(|d| d.stage == stage)
-                .and_then(|d| d.chosen.clone())
-        };
-        let name = mdp.record_policy(&record).or_else(decided);
-        run.path.push(name.unwrap_or_else(|| NONE.into()));
+        let decided = run
+            .decisions
+            .last()
+            .filter(|d| d.stage == stage)
+            .and_then(|d| d.chosen.clone());
+        run.path.push(stage_name(mdp, &record, decided));
         run.stages.push(record);
         s = *next;
     }
     run.value = mdp.value(s0, &run.stages);
     Ok(())
+}
+
+/// The path entry of a stage: the policy its record names, or, for a process whose records
+/// do not name one, the policy decided for it; `"none"` when neither.
+fn stage_name<M: Mdp>(mdp: &M, record: &M::Record, decided: Option<String>) -> String {
+    mdp.record_policy(record)
+        .or(decided)
+        .unwrap_or_else(|| NONE.into())
 }
 
 /// One decision at `s`: estimates every policy of `set` (or takes the known ones), records

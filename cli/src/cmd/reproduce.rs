@@ -397,16 +397,14 @@ struct ReproductionJson<'a> {
     #[serde(flatten)]
     nominal: Option<ResultsJson<'a>>,
     scenarios: Vec<ScenarioJson<'a>>,
-    stress_search: StressJson<'a>,
+    stress_search: StressJson,
 }
 
 #[derive(serde::Serialize)]
-struct StressJson<'a> {
+struct StressJson {
     criterion: &'static str,
     found: Option<f64>,
     tried: Vec<serde_json::Value>,
-    #[serde(skip)]
-    _s: std::marker::PhantomData<&'a ()>,
 }
 
 const STRESS_CRITERION: &str = "the smallest load scale on a 0.01 grid in [1.00, 1.30] at which \
@@ -440,7 +438,6 @@ fn write_reproduction(
                 .iter()
                 .map(|(l, what)| serde_json::json!({"load_scale": l, "noop": what}))
                 .collect(),
-            _s: std::marker::PhantomData,
         },
     };
     std::fs::write(
