@@ -75,12 +75,18 @@ pub fn whole_set(r: &SweepRecord) -> Option<(&str, &ExperimentRecord)> {
         .map(|(k, e)| (k.as_str(), e))
 }
 
-/// Whether the record holds a decision: the band broke and no failure intervened.
-pub fn is_decision(r: &SweepRecord) -> bool {
+/// Whether the band broke and no failure intervened (whatever the policy set).
+pub fn band_broke(r: &SweepRecord) -> bool {
     !matches!(
         r.outcome,
         OutcomeType::Stable | OutcomeType::NumericalFailure | OutcomeType::PowerFlowFailed
-    ) && whole_set(r).is_some()
+    )
+}
+
+/// Whether the record holds a switching decision: [`band_broke`] with a whole-set
+/// experiment.
+pub fn is_decision(r: &SweepRecord) -> bool {
+    band_broke(r) && whole_set(r).is_some()
 }
 
 /// The gain summary of `records`, grouped by load scale (over every operating-point

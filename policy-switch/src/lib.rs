@@ -28,8 +28,8 @@ pub use experiment::{
     run_experiments, EnumeratedSequence, EnumerationCheck, Experiment, Report, StageRow,
 };
 pub use gain::{
-    is_decision, outcome_key, summarise, whole_set, GainSummary, LevelGain, VersusFixed,
-    STRICT_GAIN,
+    band_broke, is_decision, outcome_key, summarise, whole_set, GainSummary, LevelGain,
+    VersusFixed, STRICT_GAIN,
 };
 pub use mdp::{
     Exogenous, MdpConfig, MdpState, StageAction, StageRecord, Step, StreamKey, Worker, World,

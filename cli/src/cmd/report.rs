@@ -341,10 +341,7 @@ fn theorem1_section(records: &[SweepRecord], summary: &GainSummary) -> String {
 /// Whether a decision was made (the band broke and nothing failed); unlike
 /// [`is_decision`], also for a sweep of one policy (no switching experiment).
 fn decided(r: &SweepRecord) -> bool {
-    !matches!(
-        r.outcome,
-        OutcomeType::Stable | OutcomeType::NumericalFailure | OutcomeType::PowerFlowFailed
-    )
+    policy_switch::band_broke(r)
 }
 
 fn experiment_table(records: &[SweepRecord], summary: &GainSummary) -> String {
