@@ -93,8 +93,8 @@ fn main() -> Res<()> {
     lap("decision: 2 policies × 8 rollouts", &mut t);
     for e in &est {
         eprintln!(
-            "  {:<4} mean {:.4} std {:.4} rollouts {} admissible {}",
-            e.policy, e.mean, e.std, e.rollouts, e.admissible
+            "  {:<4} mean {:.4} std {:.4} rollouts {}",
+            e.policy, e.mean, e.std, e.rollouts
         );
     }
     Ok(())

@@ -9,8 +9,7 @@
 //! count. A policy is dropped when the mean paired difference `d̄` over the `m` common
 //! rollouts exceeds the one-sided 97.5 % Student-t bound `t(m−1)·s_d/√m` (`s_d` the sample
 //! standard deviation of the differences), or when every difference is exactly 0 (a tie the
-//! argmax would break for the leader anyway). Inadmissible policies are dropped after the
-//! first round.
+//! argmax would break for the leader anyway).
 
 use std::fmt;
 use std::str::FromStr;
@@ -112,7 +111,6 @@ fn halving<M: Mdp>(
 ) -> Result<Vec<Estimate>, SwitchError> {
     let n = policies.len();
     let mut values: Vec<Vec<f64>> = vec![Vec::new(); n];
-    let mut admissible = vec![true; n];
     let mut alive: Vec<usize> = (0..n).collect();
     let (mut done, mut target) = (0, first.min(m));
     loop {
@@ -123,26 +121,25 @@ fn halving<M: Mdp>(
         let owners = alive.iter().flat_map(|&k| (done..target).map(move |_| k));
         for (k, r) in owners.zip(run_rollouts(mdp, s, &tasks, seed)?) {
             values[k].push(r.value);
-            admissible[k] &= r.admissible;
         }
         done = target;
-        alive = survivors(&values, &admissible, &alive);
+        alive = survivors(&values, &alive);
         if alive.len() <= 1 || done >= m {
             break;
         }
         target = (2 * done).min(m);
     }
     Ok((0..n)
-        .map(|k| summarise(mdp.policy_name(policies[k]), &values[k], admissible[k]))
+        .map(|k| summarise(mdp.policy_name(policies[k]), &values[k]))
         .collect())
 }
 
 /// The policies of `alive` (ascending) that the leader does not beat with confidence. All
 /// of them have the same number of values.
-fn survivors(values: &[Vec<f64>], admissible: &[bool], alive: &[usize]) -> Vec<usize> {
+fn survivors(values: &[Vec<f64>], alive: &[usize]) -> Vec<usize> {
     let mean = |k: usize| mean_std(&values[k]).0;
     let mut leader: Option<usize> = None;
-    for &k in alive.iter().filter(|&&k| admissible[k]) {
+    for &k in alive {
         if leader.is_none_or(|l| mean(k) > mean(l)) {
             leader = Some(k);
         }
@@ -153,7 +150,7 @@ fn survivors(values: &[Vec<f64>], admissible: &[bool], alive: &[usize]) -> Vec<u
     alive
         .iter()
         .copied()
-        .filter(|&k| k == l || (admissible[k] && !beaten(&values[l], &values[k])))
+        .filter(|&k| k == l || !beaten(&values[l], &values[k]))
         .collect()
 }
 
@@ -283,22 +280,11 @@ mod tests {
     }
 
     #[test]
-    fn exact_ties_and_inadmissible_policies_go_early() {
-        let values = vec![
-            vec![1.0, 2.0],
-            vec![1.0, 2.0],
-            vec![5.0, 5.0],
-            vec![0.5, 2.5],
-        ];
-        // Policy 2 is inadmissible; 1 ties the leader 0 on every rollout; 3 is not beaten.
-        assert_eq!(
-            survivors(&values, &[true, true, false, true], &[0, 1, 2, 3]),
-            [0, 3]
-        );
-        assert_eq!(
-            survivors(&values, &[false; 4], &[0, 1, 2, 3]),
-            Vec::<usize>::new()
-        );
+    fn exact_ties_go_early() {
+        let values = vec![vec![1.0, 2.0], vec![1.0, 2.0], vec![0.5, 2.5]];
+        // 1 ties the leader 0 on every rollout; 2 has the same mean but is not beaten.
+        assert_eq!(survivors(&values, &[0, 1, 2]), [0, 2]);
+        assert_eq!(survivors(&values, &[]), Vec::<usize>::new());
     }
 
     #[test]
@@ -308,7 +294,6 @@ mod tests {
             mean,
             std: 0.0,
             rollouts,
-            admissible: true,
         };
         // Dropped after 4 rollouts with a mean the survivors' later rollouts fell below.
         assert_eq!(argmax(&[e(0.9, 4), e(0.8, 16), e(0.7, 16)]), Some(1));

@@ -16,8 +16,6 @@ pub struct Rollout<R> {
     pub stages: Vec<R>,
     /// Its value (see [`crate::ValueKind`]).
     pub value: f64,
-    /// Whether the policy could act at the first dispatch time.
-    pub admissible: bool,
 }
 
 /// Runs policy `p` from `s0` to the horizon. A policy with no action in a state lets that
@@ -48,7 +46,6 @@ pub fn rollout_states<M: Mdp>(
     let mut states = Vec::new();
     let mut stages = Vec::new();
     let mut s = s0.clone();
-    let admissible = true;
     while mdp.stage(&s) < mdp.horizon() && !mdp.is_terminal(&s) {
         let step = if mdp.needs_action(&s) {
             match mdp.advance(w, &s, p, stream)? {
@@ -71,12 +68,7 @@ pub fn rollout_states<M: Mdp>(
         }
     }
     let value = mdp.value(s0, &stages);
-    let r = Rollout {
-        stages,
-        value,
-        admissible,
-    };
-    Ok((r, states))
+    Ok((Rollout { stages, value }, states))
 }
 
 /// The estimate of one policy's value from a state.
@@ -84,14 +76,12 @@ pub fn rollout_states<M: Mdp>(
 pub struct Estimate {
     /// Policy name.
     pub policy: String,
-    /// Mean rollout value (NaN when inadmissible).
+    /// Mean rollout value.
     pub mean: f64,
     /// Sample standard deviation of the rollout values (0 for one rollout).
     pub std: f64,
     /// Rollouts used.
     pub rollouts: usize,
-    /// Whether the policy can act in this state.
-    pub admissible: bool,
 }
 
 /// Estimates every policy in `policies` from `s` with `m` rollouts each, in parallel.
@@ -112,13 +102,8 @@ pub fn estimate<M: Mdp>(
     let mut results = run_rollouts(mdp, s, &tasks, seed)?.into_iter();
     let mut out = Vec::with_capacity(policies.len());
     for &p in policies {
-        let mut values = Vec::with_capacity(m);
-        let mut admissible = true;
-        for r in results.by_ref().take(m) {
-            admissible &= r.admissible;
-            values.push(r.value);
-        }
-        out.push(summarise(mdp.policy_name(p), &values, admissible));
+        let values: Vec<f64> = results.by_ref().take(m).map(|r| r.value).collect();
+        out.push(summarise(mdp.policy_name(p), &values));
     }
     Ok(out)
 }
@@ -152,14 +137,13 @@ pub(crate) fn run_rollouts<M: Mdp>(
 }
 
 /// The estimate of a policy from its rollout values.
-pub(crate) fn summarise(policy: String, values: &[f64], admissible: bool) -> Estimate {
+pub(crate) fn summarise(policy: String, values: &[f64]) -> Estimate {
     let (mean, std) = mean_std(values);
     Estimate {
         policy,
-        mean: if admissible { mean } else { f64::NAN },
+        mean,
         std,
         rollouts: values.len(),
-        admissible,
     }
 }
 

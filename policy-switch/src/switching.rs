@@ -37,7 +37,7 @@ pub struct DecisionRecord {
     pub stage: usize,
     /// The estimates, in policy-set order.
     pub estimates: Vec<Estimate>,
-    /// The chosen policy (`None`: none admissible).
+    /// The chosen policy (`None` only for an empty policy set).
     pub chosen: Option<String>,
 }
 
@@ -125,7 +125,7 @@ pub fn switch_known<M: Mdp>(
     let estimates: Vec<Estimate> = set
         .iter()
         .zip(known)
-        .map(|(&p, (r, _))| summarise(mdp.policy_name(p), &[r.value], r.admissible))
+        .map(|(&p, (r, _))| summarise(mdp.policy_name(p), &[r.value]))
         .collect();
     let best = argmax(&estimates);
     let needs = mdp.needs_action(s0) && !mdp.is_terminal(s0) && mdp.stage(s0) < mdp.horizon();
@@ -204,9 +204,8 @@ fn stage_name<M: Mdp>(mdp: &M, record: &M::Record, decided: Option<String>) -> S
 }
 
 /// One decision at `s`: estimates every policy of `set` (or takes the known ones), records
-/// the decision and runs the stage of the best admissible policy; with none admissible, or
-/// should the chosen policy find nothing to do on the real trajectory, the stage runs with
-/// no action.
+/// the decision and runs the stage of the best policy; should the chosen policy find
+/// nothing to do on the real trajectory, the stage runs with no action.
 #[allow(clippy::too_many_arguments)]
 fn decide<M: Mdp>(
     mdp: &M,
@@ -246,18 +245,13 @@ fn decide<M: Mdp>(
     }
 }
 
-/// Index of the admissible estimate with the largest mean (the first on ties), among those
-/// with the most rollouts (a policy a rollout budget dropped early has fewer).
+/// Index of the estimate with the largest mean (the first on ties), among those with the
+/// most rollouts (a policy a rollout budget dropped early has fewer); `None` when empty.
 pub fn argmax(estimates: &[Estimate]) -> Option<usize> {
-    let full = estimates
-        .iter()
-        .filter(|e| e.admissible)
-        .map(|e| e.rollouts)
-        .max()?;
+    let full = estimates.iter().map(|e| e.rollouts).max()?;
     let mut best: Option<usize> = None;
     for (k, e) in estimates.iter().enumerate() {
-        let eligible = e.admissible && e.rollouts == full;
-        if eligible && best.is_none_or(|b| e.mean > estimates[b].mean) {
+        if e.rollouts == full && best.is_none_or(|b| e.mean > estimates[b].mean) {
             best = Some(k);
         }
     }
@@ -268,23 +262,19 @@ pub fn argmax(estimates: &[Estimate]) -> Option<usize> {
 mod tests {
     use super::*;
 
-    fn est(mean: f64, admissible: bool) -> Estimate {
+    fn est(mean: f64, rollouts: usize) -> Estimate {
         Estimate {
             policy: String::new(),
             mean,
             std: 0.0,
-            rollouts: 1,
-            admissible,
+            rollouts,
         }
     }
 
     #[test]
-    fn argmax_skips_inadmissible_and_keeps_the_first_tie() {
-        assert_eq!(
-            argmax(&[est(0.3, true), est(0.9, false), est(0.5, true)]),
-            Some(2)
-        );
-        assert_eq!(argmax(&[est(0.5, true), est(0.5, true)]), Some(0));
-        assert_eq!(argmax(&[est(0.5, false)]), None);
+    fn argmax_prefers_full_estimates_and_keeps_the_first_tie() {
+        assert_eq!(argmax(&[est(0.3, 4), est(0.9, 2), est(0.5, 4)]), Some(2));
+        assert_eq!(argmax(&[est(0.5, 1), est(0.5, 1)]), Some(0));
+        assert_eq!(argmax(&[]), None);
     }
 }

@@ -136,7 +136,6 @@ fn known_first_estimates_give_the_same_run() {
                 mean: r.value,
                 std: 0.0,
                 rollouts: 1,
-                admissible: r.admissible,
             }
         })
         .collect();
@@ -243,7 +242,6 @@ fn rollouts_run_to_the_horizon_and_act_again_when_the_band_breaks_again() {
     let r = rollout(&Drift, &mut (), &s0, 1, None).unwrap();
     assert_eq!(r.stages.len(), 4);
     assert_eq!(r.value, 0.0);
-    assert!(r.admissible);
     // Switching records `none` for the idle stages and re-decides when the band breaks.
     let run = switch(&Drift, &mut (), &s0, &[0, 1], &SwitchConfig::default()).unwrap();
     assert_eq!(run.path, ["raise", "none", "none", "raise"]);
