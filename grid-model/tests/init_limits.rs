@@ -1,10 +1,11 @@
-//! Controller initial values beyond their limits (issue 14, item 2): IEEE 39 with records
-//! whose limits the power-flow operating point violates. Each such limit moves to the initial
-//! value, the build warns once per record (file, line, model, bus, ID, limit), and a run with
-//! no event stays flat.
+//! Controller initial values beyond their limits (issue 14, item 2): IEEE 39 and the PSS/E
+//! 4-bus system (EXST1, ESST1A) with records whose limits the power-flow operating point
+//! violates. Each such limit moves to the initial value, the build warns once per record
+//! (file, line, model, bus, ID, limit), and a run with no event stays flat.
 
 use std::path::{Path, PathBuf};
 
+use dae_solver::DaeProblem;
 use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions};
 use grid_model::dynamics::sim::{SimOptions, Simulation};
 use grid_model::dynamics::Var;
@@ -126,5 +127,62 @@ fn a_record_within_its_limits_gives_no_warning() {
         built.warnings.iter().all(|w| !w.contains("set to it")),
         "{:#?}",
         built.warnings
+    );
+}
+
+/// The PSS/E 4-bus system of `tests/data/psse/<folder>` with `dyr`'s exciter record (line 3)
+/// edited by `edit`; builds it and checks the rule for `model`: one warning naming the record
+/// and `limit`, the DAE at rest, and a 5 s run with no event flat.
+fn four_bus_exciter_beyond(folder: &str, dyr: &str, model: &str, limit: &str, edit: (&str, &str)) {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/psse")
+        .join(folder);
+    let case = read_raw(&dir.join("TVC_System_32.raw")).unwrap();
+    let text = std::fs::read_to_string(dir.join(dyr)).unwrap();
+    assert!(text.contains(edit.0), "{model}: no '{}' in {dyr}", edit.0);
+    let text = text.replacen(edit.0, edit.1, 1);
+    let dyn_data = parse_dyr(&text, Path::new("st1.dyr"), &case).unwrap();
+    let pf = solve_ac(&case, &PfOptions::default()).unwrap();
+    let built = build(&case, &dyn_data, &pf, &DynamicOptions::default())
+        .unwrap_or_else(|e| panic!("{model}: {e}"));
+    let head = format!("st1.dyr:3: {model} at bus 2 id 1: ");
+    let hits: Vec<&String> = built
+        .warnings
+        .iter()
+        .filter(|w| w.starts_with(&head) && w.contains("set to it"))
+        .collect();
+    assert_eq!(hits.len(), 1, "{head}: {:#?}", built.warnings);
+    assert!(
+        hits[0].contains(&format!("above {limit} = ")),
+        "{}",
+        hits[0]
+    );
+    let dae = &built.dae;
+    let (mut f, mut g) = (vec![0.0; dae.n_diff()], vec![0.0; dae.n_alg()]);
+    dae.residual(0.0, &built.x0, &built.y0, &mut f, &mut g);
+    let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(fmax < 1e-8, "{model}: |f| {fmax:e} at init");
+    let dw = flat_run(built, 5.0);
+    assert!(dw < 1e-8, "{model}: max |Δω| {dw:e} in a flat run");
+}
+
+#[test]
+fn exst1_and_esst1a_beyond_their_limits_build_with_one_warning() {
+    // EXST1: VT0·VRMAX = 1.01·2 below Efd0 = 2.196 (was "Efd0 outside [VT·VRMIN − KC·IFD,
+    // VT·VRMAX − KC·IFD]").
+    four_bus_exciter_beyond(
+        "EXST1",
+        "TVC_System.dyr",
+        "EXST1",
+        "VRMAX",
+        ("200.0   0.1   6.0", "200.0   0.1   2.0"),
+    );
+    // ESST1A: VAMAX = 2.15 below VA0 = Efd0 + KLR·max(IFD0 − ILR, 0) (VAMIN lowered with it).
+    four_bus_exciter_beyond(
+        "ESST1A",
+        "TVC_System_ESST1A.dyr",
+        "ESST1A",
+        "VAMAX",
+        ("0.1  6.3  2.1", "0.1  2.15  2.0"),
     );
 }

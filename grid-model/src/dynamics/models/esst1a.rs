@@ -17,11 +17,12 @@ use std::sync::OnceLock;
 
 use super::blocks::dc_exciter::magnitude;
 use super::blocks::exciter_io::{exciter_io, ExciterInputs, Needs};
-use super::blocks::{expect_len, finite, init_error, non_negative, positive, StateLayout};
+use super::blocks::st1_init::{set_states, St1Point};
+use super::blocks::{expect_len, finite, non_negative, positive, widen, StateLayout};
 use super::exst1::clamp_t;
 use super::machine_common::Scalar;
 use crate::dynamics::{
-    InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement, Ports, Var,
+    InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement, Ports,
 };
 
 /// Slot of the voltage transducer state `Vm` (present when `TR > 0`).
@@ -168,6 +169,8 @@ pub struct Esst1a {
     ports: Ports,
     limits: Vec<LocalLimit>,
     notes: Vec<String>,
+    /// Notes made at construction (those after them come from initialisation).
+    build_notes: usize,
     vref: f64,
     efd0: f64,
 }
@@ -216,6 +219,9 @@ impl Esst1a {
                 p.kf
             ));
         }
+        if p.ta == 0.0 && layout.get(SLOT_XF).is_some() {
+            notes.push(format!("{who}: TA = 0 with rate feedback: VF held at 0"));
+        }
         Ok(Esst1a {
             p,
             machine: *machine,
@@ -223,6 +229,7 @@ impl Esst1a {
             io,
             ports,
             limits,
+            build_notes: notes.len(),
             notes,
             vref: 0.0,
             efd0: 0.0,
@@ -232,6 +239,10 @@ impl Esst1a {
     /// Local state index of a slot ([`SLOT_VM`], …), `None` when absent.
     pub fn local_index(&self, slot: usize) -> Option<usize> {
         self.layout.get(slot)
+    }
+    /// The parameters in effect: the record's, with any limit moved by initialisation.
+    pub fn params(&self) -> &Params {
+        &self.p
     }
     /// Voltage reference (set by initialisation).
     pub fn vref(&self) -> f64 {
@@ -313,61 +324,36 @@ impl Esst1a {
 super::blocks::device_via_residual!(Esst1a, "ESST1A");
 
 impl Esst1a {
-    /// Steady state: `u0 = Efd0` (inside `[VT·VRMIN, VT·VRMAX − KC·IFD]`, else an error),
-    /// `VA0 = Efd0 + KLR·max(IFD0 − ILR, 0) − Vs0·[VOS = 2]` (inside `[VAMIN, VAMAX]`, else
-    /// an error), lead-lags at `VA0/KA` (inside `[VIMIN, VIMAX]`), `xf = u0` (VF = 0),
-    /// `Vm0 = Ec0`, `Vref = Ec0 + VA0/KA − Vs0·[VOS = 1]`.
+    /// Steady state: `u0 = Efd0`, `VA0 = Efd0 + KLR·max(IFD0 − ILR, 0) − Vs0·[VOS = 2]`,
+    /// lead-lags at `VI0 = VA0/KA`, `xf = u0` (VF = 0), `Vm0 = Ec0`,
+    /// `Vref = Ec0 + VI0 − Vs0·[VOS = 1]`. An initial value beyond its limit moves the limit:
+    /// `VRMAX` so that `VT0·VRMAX − KC·IFD0 = Efd0` (`VRMIN`: `VT0·VRMIN = Efd0`),
+    /// `VAMAX`/`VAMIN` to `VA0`, `VIMAX`/`VIMIN` to `VI0`; each move leaves a note.
     fn init_steady_state(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
-        let p = self.p;
         let m = self.machine;
-        let fail = |msg: String| init_error("ESST1A", &m, msg);
-        let z: Vec<f64> = self.ports.inputs.iter().map(|&v| vars.get(v)).collect();
-        let io = self.io;
-        let efd0 = vars.get(m.efd);
-        let ec0 = z[io.vr].hypot(z[io.vi]);
-        let vs0 = io.vs.map_or(0.0, |k| z[k]);
-        let ifd0 = io.ifd.map_or(0.0, |k| z[k]);
-        let (lo, hi) = (ec0 * p.vrmin, ec0 * p.vrmax - p.kc * ifd0);
-        if !(efd0 >= lo - 1e-9 && efd0 <= hi + 1e-9) {
-            return Err(fail(format!(
-                "Efd0 = {efd0:.6} outside [VT·VRMIN, VT·VRMAX − KC·IFD] = [{lo:.6}, {hi:.6}]"
-            )));
-        }
+        let op = St1Point::read("ESST1A", &m, &self.ports, &self.io, vars)?;
+        self.notes.truncate(self.build_notes);
+        let who = format!("ESST1A at bus {} (gen#{})", m.bus_number, m.generator);
+        let mut p = self.p;
         let (vs_sum, vs_after) = match p.vos {
-            Vos::VoltageSum => (vs0, 0.0),
-            Vos::AfterRegulator => (0.0, vs0),
+            Vos::VoltageSum => (op.vs0, 0.0),
+            Vos::AfterRegulator => (0.0, op.vs0),
         };
-        let va0 = efd0 + self.ilim(ifd0) - vs_after;
-        if !(va0 >= p.vamin - 1e-9 && va0 <= p.vamax + 1e-9) {
-            return Err(fail(format!(
-                "VA0 = {va0:.6} outside [VAMIN, VAMAX] = [{}, {}]",
-                p.vamin, p.vamax
-            )));
-        }
+        let va0 = op.efd0 + self.ilim(op.ifd0) - vs_after;
+        let notes = &mut self.notes;
+        (p.vrmin, p.vrmax) =
+            op.widen_output(notes, &who, (p.vrmin, p.vrmax), (0.0, p.kc * op.ifd0));
+        (p.vamin, p.vamax) = widen(notes, &who, ("VAMIN", "VAMAX"), va0, (p.vamin, p.vamax));
         let vi0 = va0 / p.ka;
-        if !(vi0 >= p.vimin && vi0 <= p.vimax) {
-            return Err(fail(format!(
-                "voltage error VA0/KA = {vi0:.6} outside [VIMIN, VIMAX] = [{}, {}]",
-                p.vimin, p.vimax
-            )));
+        (p.vimin, p.vimax) = widen(notes, &who, ("VIMIN", "VIMAX"), vi0, (p.vimin, p.vimax));
+        for l in &mut self.limits {
+            (l.lo, l.hi) = (p.vamin, p.vamax);
         }
-        if p.ta == 0.0 && self.layout.get(SLOT_XF).is_some() {
-            self.notes.push(format!(
-                "ESST1A at bus {} (gen#{}): TA = 0 with rate feedback: VF held at 0",
-                m.bus_number, m.generator
-            ));
-        }
-        self.efd0 = efd0;
-        self.vref = ec0 + vi0 - vs_sum;
-        let values = [ec0, vi0, vi0, va0, efd0];
-        let Some(&Var::X(x0)) = self.ports.inputs.first() else {
-            return Ok(());
-        };
-        for (slot, v) in values.iter().enumerate() {
-            if let Some(i) = self.layout.get(slot) {
-                vars.set(Var::X(x0 + i), *v);
-            }
-        }
+        self.p = p;
+        self.efd0 = op.efd0;
+        self.vref = op.ec0 + vi0 - vs_sum;
+        let values = [op.ec0, vi0, vi0, va0, op.efd0];
+        set_states(vars, &self.ports, &self.layout, &values);
         Ok(())
     }
 }

@@ -13,10 +13,11 @@ use std::sync::OnceLock;
 
 use super::blocks::dc_exciter::magnitude;
 use super::blocks::exciter_io::{exciter_io, ExciterInputs, Needs};
-use super::blocks::{expect_len, finite, init_error, non_negative, positive, StateLayout};
+use super::blocks::st1_init::{set_states, St1Point};
+use super::blocks::{expect_len, finite, non_negative, positive, widen, StateLayout};
 use super::machine_common::Scalar;
 use crate::dynamics::{
-    InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement, Ports, Var,
+    InitError, InitVars, LocalLimit, MachineLinks, ParamError, Placement, Ports,
 };
 
 /// Slot of the voltage transducer state `Vm` (present when `TR > 0`).
@@ -125,6 +126,8 @@ pub struct Exst1 {
     ports: Ports,
     limits: Vec<LocalLimit>,
     notes: Vec<String>,
+    /// Notes made at construction (those after them come from initialisation).
+    build_notes: usize,
     vref: f64,
     efd0: f64,
 }
@@ -159,6 +162,7 @@ impl Exst1 {
             io,
             ports,
             limits: Vec::new(),
+            build_notes: notes.len(),
             notes,
             vref: 0.0,
             efd0: 0.0,
@@ -168,6 +172,10 @@ impl Exst1 {
     /// Local state index of a slot ([`SLOT_VM`], …), `None` when absent.
     pub fn local_index(&self, slot: usize) -> Option<usize> {
         self.layout.get(slot)
+    }
+    /// The parameters in effect: the record's, with any limit moved by initialisation.
+    pub fn params(&self) -> &Params {
+        &self.p
     }
     /// Voltage reference (set by initialisation).
     pub fn vref(&self) -> f64 {
@@ -244,43 +252,31 @@ impl Exst1 {
 super::blocks::device_via_residual!(Exst1, "EXST1");
 
 impl Exst1 {
-    /// Steady state: `VR0 = Efd0` (inside the output limits, else an error), lead-lag and
-    /// error at `VR0/KA` (inside `[VIMIN, VIMAX]`, else an error), `VF0 = 0` (`xf = VR0`),
-    /// `Vm0 = Ec0`, `Vref = Ec0 + VR0/KA − Vs0`.
+    /// Steady state: `VR0 = Efd0`, lead-lag and error at `VI0 = VR0/KA`, `VF0 = 0`
+    /// (`xf = VR0`), `Vm0 = Ec0`, `Vref = Ec0 + VI0 − Vs0`. An `Efd0` beyond the output
+    /// limits moves `VRMAX` (or `VRMIN`) so that `VT0·VRMAX − KC·IFD0 = Efd0`, a `VI0` beyond
+    /// `[VIMIN, VIMAX]` moves that limit to `VI0`; each move leaves a note.
     fn init_steady_state(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
-        let p = self.p;
         let m = self.machine;
-        let fail = |msg: String| init_error("EXST1", &m, msg);
-        let z: Vec<f64> = self.ports.inputs.iter().map(|&v| vars.get(v)).collect();
-        let io = self.io;
-        let efd0 = vars.get(m.efd);
-        let ec0 = z[io.vr].hypot(z[io.vi]);
-        let vs0 = io.vs.map_or(0.0, |k| z[k]);
-        let ifd0 = io.ifd.map_or(0.0, |k| z[k]);
-        let (lo, hi) = (ec0 * p.vrmin - p.kc * ifd0, ec0 * p.vrmax - p.kc * ifd0);
-        if !(efd0 >= lo - 1e-9 && efd0 <= hi + 1e-9) {
-            return Err(fail(format!(
-                "Efd0 = {efd0:.6} outside [VT·VRMIN − KC·IFD, VT·VRMAX − KC·IFD] = [{lo:.6}, {hi:.6}]"
-            )));
-        }
-        let vi0 = efd0 / p.ka;
-        if !(vi0 >= p.vimin && vi0 <= p.vimax) {
-            return Err(fail(format!(
-                "voltage error Efd0/KA = {vi0:.6} outside [VIMIN, VIMAX] = [{}, {}]",
-                p.vimin, p.vimax
-            )));
-        }
-        self.efd0 = efd0;
-        self.vref = ec0 + vi0 - vs0;
-        let values = [ec0, vi0, efd0, efd0];
-        let Some(&Var::X(x0)) = self.ports.inputs.first() else {
-            return Ok(());
-        };
-        for (slot, v) in values.iter().enumerate() {
-            if let Some(i) = self.layout.get(slot) {
-                vars.set(Var::X(x0 + i), *v);
-            }
-        }
+        let op = St1Point::read("EXST1", &m, &self.ports, &self.io, vars)?;
+        self.notes.truncate(self.build_notes);
+        let who = format!("EXST1 at bus {} (gen#{})", m.bus_number, m.generator);
+        let p = &mut self.p;
+        let kc_ifd = p.kc * op.ifd0;
+        (p.vrmin, p.vrmax) =
+            op.widen_output(&mut self.notes, &who, (p.vrmin, p.vrmax), (kc_ifd, kc_ifd));
+        let vi0 = op.efd0 / p.ka;
+        (p.vimin, p.vimax) = widen(
+            &mut self.notes,
+            &who,
+            ("VIMIN", "VIMAX"),
+            vi0,
+            (p.vimin, p.vimax),
+        );
+        self.efd0 = op.efd0;
+        self.vref = op.ec0 + vi0 - op.vs0;
+        let values = [op.ec0, vi0, op.efd0, op.efd0];
+        set_states(vars, &self.ports, &self.layout, &values);
         Ok(())
     }
 }

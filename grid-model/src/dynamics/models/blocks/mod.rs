@@ -12,6 +12,7 @@ mod linear;
 mod ports;
 mod rectifier;
 mod saturation;
+pub mod st1_init;
 mod validate;
 
 pub use ac_exciter::{AcExciter, AcExciterData, Regulator};
