@@ -309,15 +309,125 @@ fn check(r: &FourBus, model: &str) {
 
 #[test]
 fn exst1_four_bus_matches_psse() {
-    // V and ω meet the tolerances; Efd does not (open, docs/validation.md): max 3.6e-2 pu at
-    // 1.53 s, just after Efd leaves the VT·VRMAX ceiling (1.11–1.46 s). This exciter turns a
-    // voltage error into Efd with a transient gain KA·TC/TB = 100, so the 2.6e-4 pu V gap
-    // that all three 4-bus systems share (EXAC1 and ESST1A too, so not from EXST1) is
-    // worth ~0.026 pu of Efd; our step does not move it (h = 2.5, 5, 10 ms: 3.7e-2, 3.6e-2,
-    // 3.3e-2). The bound below keeps it from growing.
+    // V and ω meet the tolerances. Efd (max 3.6e-2 pu at 1.53 s, just after Efd leaves the
+    // VT·VRMAX ceiling) does not, and the cause is PSS/E's integration, not this model:
+    // `exst1_driven_by_psse_voltage_matches_psse_efd` below runs the EXST1 device alone on
+    // PSS/E's own terminal voltage and meets 0.01 pu when the voltage is held over each 5 ms
+    // step as PSS/E's explicit integration holds it (4.0e-2 with the continuous voltage);
+    // docs/validation.md. The bound below keeps the closed-loop gap from growing.
     let r = four_bus("EXST1", "TVC_System.dyr", true, true);
     check(&FourBus { de: f64::NAN, ..r }, "EXST1");
     assert!(r.de <= 0.04, "EXST1: Efd gap {} pu", r.de);
+}
+
+/// PSS/E's EXST1 alone: the device on the test bench, its terminal voltage prescribed from
+/// PSS/E's own V2 channel (10 ms rows, linear in between; the step at the trip kept), its
+/// Efd compared with PSS/E's. `held`: the voltage of the start of each 5 ms step is held
+/// over the step and read by the output limit, as PSS/E's explicit integration does (its
+/// Efd on the VT·VRMAX ceiling is 6·V of the previous step to 2.4e-7); otherwise the voltage
+/// is continuous. Returns the max |ΔEfd| (points within 30 ms of the trip left out) and
+/// its time.
+fn exst1_on_psse_voltage(held: bool) -> (f64, f64) {
+    use grid_model::dynamics::models::exst1;
+    use grid_model::dynamics::testbench::TestBench;
+    use grid_model::dynamics::{bus_vi, bus_vr, MachineLinks, MachineOutputs, Placement};
+
+    let d = dir("EXST1");
+    let case = read_raw(&d.join("TVC_System_32.raw")).unwrap();
+    let data = read_dyr(&d.join("TVC_System.dyr"), &case).unwrap();
+    let rec = data.records.iter().find(|r| r.model == "EXST1").unwrap();
+    let p = exst1::Params::from_cons(&rec.values).unwrap();
+    assert_eq!(p.kc, 0.0, "the field current is not in the PSS/E file");
+    // Columns: t, V2, V3, ω2 − 1, Efd2.
+    let rows = psse_rows(&d.join("results_PSSe.csv"));
+    const TRIP: f64 = 1.0;
+    let series = |keep: &dyn Fn(f64) -> bool| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter(|r| keep(r[0]))
+            .map(|r| (r[0], r[1]))
+            .collect()
+    };
+    let (pre, post) = (series(&|t| t <= TRIP), series(&|t| t > TRIP));
+    // Linear in each side of the trip; from the trip instant on, the switched side.
+    let v_at = move |t: f64| {
+        let side = if t < TRIP - 1e-7 { &pre } else { &post };
+        let k = side.partition_point(|r| r.0 < t).clamp(1, side.len() - 1);
+        let (a, b) = (side[k - 1], side[k]);
+        let w = ((t - a.0) / (b.0 - a.0)).clamp(0.0, 1.0);
+        a.1 + w * (b.1 - a.1)
+    };
+    let m = MachineLinks {
+        generator: 0,
+        bus: 0,
+        bus_number: 2,
+        delta: Var::X(20),
+        omega: Var::X(21),
+        efd: Var::Y(2),
+        pm: Var::Y(3),
+        mbase: 100.0,
+        outputs: Some(MachineOutputs {
+            pe: Var::Y(4),
+            ir: Var::Y(5),
+            ii: Var::Y(6),
+            xadifd: Var::Y(7),
+            vs: Var::Y(8),
+        }),
+    };
+    let o = m.outputs.unwrap();
+    let dev = exst1::Exst1::new(p, &m, Placement { x0: 0, y0: 9 }).unwrap();
+    let mut b = TestBench::new(Box::new(dev));
+    let efd0 = rows[0][4];
+    b.set(m.efd, efd0);
+    let v0 = rows[0][1];
+    b.prescribe(bus_vr(0), move |_| v0);
+    b.prescribe(bus_vi(0), |_| 0.0);
+    b.prescribe(o.xadifd, |_| 0.0);
+    b.prescribe(o.vs, |_| 0.0);
+    b.init().unwrap();
+    let (h, sub) = (0.005, 5);
+    let steps = (20.0 / h) as usize;
+    let samples: Vec<f64> = (0..steps).map(|n| v_at(n as f64 * h)).collect();
+    if !held {
+        b.prescribe(bus_vr(0), v_at);
+    }
+    let mut efd = vec![efd0];
+    for vn in samples {
+        if held {
+            b.prescribe(bus_vr(0), move |_| vn);
+        }
+        for _ in 0..sub {
+            b.step(h / sub as f64);
+        }
+        efd.push(efd0 + b.output(m.efd));
+    }
+    let (mut worst, mut at) = (0.0, 0.0);
+    for r in rows.iter().filter(|r| (r[0] - TRIP).abs() > 0.03) {
+        let dd = (efd[(r[0] / h).round() as usize] - r[4]).abs();
+        if dd > worst {
+            (worst, at) = (dd, r[0]);
+        }
+    }
+    (worst, at)
+}
+
+#[test]
+fn exst1_driven_by_psse_voltage_matches_psse_efd() {
+    let (held, at) = exst1_on_psse_voltage(true);
+    let (cont, at_c) = exst1_on_psse_voltage(false);
+    eprintln!(
+        "EXST1 alone on PSS/E's V2: max |ΔEfd| {held:.2e} at {at} s (held per 5 ms step), \
+         {cont:.2e} at {at_c} s (continuous)"
+    );
+    assert!(
+        held <= TOL_EFD,
+        "EXST1 on PSS/E's held voltage: Efd gap {held} pu"
+    );
+    // The sampling is what separates: with the continuous voltage the device shows the
+    // closed-loop gap of exst1_four_bus_matches_psse.
+    assert!(
+        cont > TOL_EFD,
+        "continuous-voltage gap {cont}: docs/validation.md is stale"
+    );
 }
 
 #[test]
