@@ -3,7 +3,10 @@
 
 use faer::c64;
 
-use super::device::{bus_vi, bus_vr, Device, InitError, InitVars, MachineLinks, Placement};
+use super::device::{
+    bus_vi, bus_vr, ConverterLinks, Device, ElectricalLinks, InitError, InitVars, MachineLinks,
+    Placement,
+};
 use super::grid::{GridDae, GridMeta};
 use super::models::genrou::{MachineInput, SwingForm};
 use super::models::load::{LoadConversion, ZipLoad};
@@ -84,6 +87,8 @@ struct Builder<'a> {
     case: &'a Case,
     devices: Vec<Box<dyn Device>>,
     machine_of_gen: Vec<Option<usize>>,
+    /// Per generator: its electrical control (REECA1/REECB1), if any.
+    electrical_of_gen: Vec<Option<usize>>,
     dependents: Vec<Vec<usize>>,
     /// Per generator: has an exciter, a governor, a stabilizer.
     attached: Vec<[bool; 3]>,
@@ -117,6 +122,7 @@ pub fn build(
         case,
         devices: Vec::new(),
         machine_of_gen: vec![None; case.generators.len()],
+        electrical_of_gen: vec![None; case.generators.len()],
         dependents: Vec::new(),
         attached: vec![[false; 3]; case.generators.len()],
         needs_outputs: vec![false; case.generators.len()],
@@ -333,8 +339,76 @@ impl Builder<'_> {
                 }
                 self.attached[g][slot] = true;
             }
+            Constructor::Electrical(make) => {
+                let Some(m) = self.machine_of_gen[g] else {
+                    self.skip_controller(rec);
+                    return Ok(());
+                };
+                if self.electrical_of_gen[g].is_some() {
+                    return Err(rec
+                        .error("ID", "a second electrical control for this converter")
+                        .into());
+                }
+                let links = self.converter_links(m, rec)?;
+                let case = self.case;
+                let lookup = move |n: i64| bus_index(case, n);
+                let dev = make(&rec.values, &links, &lookup, self.place()).map_err(param_err)?;
+                let d = self.push(dev, Some(rec));
+                self.dependents[m].push(d);
+                self.electrical_of_gen[g] = Some(d);
+            }
+            Constructor::Plant(make) => {
+                let Some(e) = self.electrical_of_gen[g] else {
+                    if self.machine_of_gen[g].is_none() {
+                        self.skip_controller(rec);
+                        return Ok(());
+                    }
+                    return Err(rec
+                        .error("IBUS", "a plant control needs an electrical control (REECA1 or REECB1) of the same converter")
+                        .into());
+                };
+                if self.attached[g][1] {
+                    return Err(rec
+                        .error("ID", "a second plant control for this converter")
+                        .into());
+                }
+                let links: ElectricalLinks =
+                    self.devices[e].electrical_links().ok_or_else(|| {
+                        BuildError::Invalid("electrical control without links".into())
+                    })?;
+                let case = self.case;
+                let lookup = move |n: i64| bus_index(case, n);
+                let dev = make(&rec.values, &links, &lookup, self.place()).map_err(param_err)?;
+                let d = self.push(dev, Some(rec));
+                self.dependents[e].push(d);
+                self.attached[g][1] = true;
+            }
         }
         Ok(())
+    }
+
+    fn skip_controller(&mut self, rec: &DyrRecord) {
+        self.warnings.push(format!(
+            "{}:{}: {} at bus {} id {} skipped: its generator has no in-service machine",
+            rec.file.display(),
+            rec.line,
+            rec.model,
+            rec.bus,
+            rec.id
+        ));
+    }
+
+    fn converter_links(&self, d: usize, rec: &DyrRecord) -> Result<ConverterLinks, BuildError> {
+        self.devices[d].converter_links().ok_or_else(|| {
+            rec.error(
+                "IBUS",
+                format!(
+                    "an electrical control drives a converter, and this generator's model is {}",
+                    self.devices[d].model()
+                ),
+            )
+            .into()
+        })
     }
 
     fn links(&self, d: usize) -> Result<MachineLinks, BuildError> {
@@ -416,6 +490,12 @@ impl Builder<'_> {
         }
         Ok((load_y, zip))
     }
+}
+
+/// Index of the bus numbered `n`, if any.
+fn bus_index(case: &Case, n: i64) -> Option<usize> {
+    let n = u32::try_from(n).ok()?;
+    case.buses.iter().position(|b| b.number == n)
 }
 
 /// A device's build note with the record it came from: `origin: note`, where a note's own

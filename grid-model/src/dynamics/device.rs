@@ -159,6 +159,49 @@ pub struct MachineOutputs {
     pub vs: Var,
 }
 
+/// The global variables of a converter (REGCA1) that its electrical control (REECA1/REECB1)
+/// connects to, present when such a control is attached. All pu on MBASE.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConverterLinks {
+    /// Index of the generator in `Case::generators`.
+    pub generator: usize,
+    /// Terminal bus index.
+    pub bus: usize,
+    /// External terminal bus number (for messages).
+    pub bus_number: u32,
+    /// Machine identifier.
+    pub id: String,
+    /// Active current command `Ipcmd`, owned by the converter; its row defaults to
+    /// `0 = Ipcmd0 − Ipcmd` and the electrical control adds `Ipcmd_out − Ipcmd0`.
+    pub ipcmd: Var,
+    /// Reactive current command `Iqcmd` (injection positive), as `ipcmd`.
+    pub iqcmd: Var,
+    /// Electrical power at the terminal `Pe` (the converter's row `0 = |V|·Ip_out − Pe`).
+    pub pe: Var,
+    /// Reactive power at the terminal `Qe` (`0 = |V|·Iq_out − Qe`).
+    pub qe: Var,
+    /// Machine base, MVA.
+    pub mbase: f64,
+    /// Nominal frequency, Hz.
+    pub f_nominal: f64,
+}
+
+/// The global variables of an electrical control that its plant control (REPCA1) connects
+/// to: the control's own references (pu on MBASE) and its converter's links.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElectricalLinks {
+    /// The converter the control drives.
+    pub converter: ConverterLinks,
+    /// Active power reference `Pref`, owned by the control; its row defaults to
+    /// `0 = Pref0 − Pref` and a plant control adds `Pref_out − Pref0`.
+    pub pref: Var,
+    /// Reactive power reference `Qext`, as `pref`.
+    pub qext: Var,
+}
+
+/// Index of a bus from its external number, for controllers that regulate a remote bus.
+pub type BusLookup<'a> = &'a dyn Fn(i64) -> Option<usize>;
+
 /// A parameter that fails validation, reported against the DYR field name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field}: {message}")]
@@ -222,6 +265,22 @@ pub trait Device: std::fmt::Debug + Send + Sync + DeviceClone {
     /// For machines: the global variables their controllers connect to.
     fn machine_links(&self) -> Option<MachineLinks> {
         None
+    }
+
+    /// For converters with an electrical control attached: the variables it drives.
+    fn converter_links(&self) -> Option<ConverterLinks> {
+        None
+    }
+
+    /// For electrical controls: the variables a plant control drives.
+    fn electrical_links(&self) -> Option<ElectricalLinks> {
+        None
+    }
+
+    /// The bus whose island frame speed the device is told through [`Device::set_frame_speed`]
+    /// (machines: their terminal bus; controllers that measure frequency: their bus).
+    fn frame_bus(&self) -> Option<usize> {
+        self.machine_links().map(|m| m.bus)
     }
 
     /// For machines: sets the speed (pu) of the reference frame the machine's island is

@@ -377,8 +377,8 @@ impl GridDae {
                     self.ybus.add_diag(bus, -y);
                 }
             }
-            if let Some(m) = dev.machine_links() {
-                dev.set_frame_speed(self.status.frame[m.bus].speed);
+            if let Some(b) = dev.frame_bus() {
+                dev.set_frame_speed(self.status.frame[b].speed);
             }
         }
         self.refresh_islands();
@@ -410,8 +410,8 @@ impl GridDae {
             }
         }
         for dev in &mut self.devices {
-            if let Some(m) = dev.machine_links() {
-                if self.islands.of_bus[m.bus] == Some(island) {
+            if let Some(b) = dev.frame_bus() {
+                if self.islands.of_bus[b] == Some(island) {
                     dev.set_frame_speed(speed);
                 }
             }
@@ -422,7 +422,7 @@ impl GridDae {
     pub(crate) fn set_bus_frame(&mut self, b: usize, frame: Frame) {
         self.status.frame[b] = frame;
         for dev in &mut self.devices {
-            if dev.machine_links().is_some_and(|m| m.bus == b) {
+            if dev.frame_bus() == Some(b) {
                 dev.set_frame_speed(frame.speed);
             }
         }

@@ -2,7 +2,9 @@
 //! attaches to). The DYR parser reads the layouts from here and the builder the constructors.
 //! Adding a model means one file in [`super::models`] and one entry here.
 
-use super::device::{Device, MachineLinks, ParamError, Placement};
+use super::device::{
+    BusLookup, ConverterLinks, Device, ElectricalLinks, MachineLinks, ParamError, Placement,
+};
 use super::models::genrou::MachineInput;
 use super::models::{gencls, genrou, gensal, ieeeg1, ieeeg2, ieeet1, ieeex1, sexs, tgov1};
 
@@ -18,6 +20,16 @@ pub type ControllerCtor = fn(
     Placement,
 ) -> Result<Box<dyn Device>, ParamError>;
 
+/// Builds an electrical control (REECA1/REECB1) from its DYR values, its converter and a bus
+/// lookup for a remote regulated bus.
+pub type ElectricalCtor =
+    fn(&[f64], &ConverterLinks, BusLookup<'_>, Placement) -> Result<Box<dyn Device>, ParamError>;
+
+/// Builds a plant control (REPCA1) from its DYR values, its electrical control and a bus
+/// lookup for a remote regulated bus.
+pub type PlantCtor =
+    fn(&[f64], &ElectricalLinks, BusLookup<'_>, Placement) -> Result<Box<dyn Device>, ParamError>;
+
 /// What a model is attached to.
 #[derive(Clone, Copy)]
 pub enum Constructor {
@@ -30,6 +42,12 @@ pub enum Constructor {
     /// A power-system stabilizer (at most one per machine); it adds its signal into the
     /// machine's `Vs` row.
     Stabilizer(ControllerCtor),
+    /// A converter's electrical control (at most one per converter); it adds its current
+    /// commands into the converter's `Ipcmd`, `Iqcmd` rows.
+    Electrical(ElectricalCtor),
+    /// A plant control (at most one per electrical control); it adds its references into the
+    /// electrical control's `Pref`, `Qext` rows.
+    Plant(PlantCtor),
 }
 
 /// One supported DYR model.
@@ -340,6 +358,44 @@ pub const MODELS: &[Model] = &[
             Ok(Box::new(Regca1::new(Params::from_values(c)?, m, p)))
         }),
     ),
+    with_outputs(
+        "REECA1",
+        6,
+        45,
+        Constructor::Electrical(|c, m, lookup, p| {
+            use super::models::reeca1::{Params, Reec};
+            Ok(Box::new(Reec::new(Params::from_values(c)?, m, lookup, p)?))
+        }),
+    ),
+    with_outputs(
+        "REECB1",
+        5,
+        25,
+        Constructor::Electrical(|c, m, lookup, p| {
+            use super::models::reeca1::Reec;
+            use super::models::reecb1;
+            Ok(Box::new(Reec::new(
+                reecb1::params_from_values(c)?,
+                m,
+                lookup,
+                p,
+            )?))
+        }),
+    ),
+    plain(
+        "REPCA1",
+        7,
+        27,
+        Constructor::Plant(|c, e, lookup, p| {
+            use super::models::repca1::{Params, Repca1};
+            Ok(Box::new(Repca1::new(
+                Params::from_values(c)?,
+                e,
+                lookup,
+                p,
+            )?))
+        }),
+    ),
 ];
 
 /// The registry entry of DYR model `name` (upper case), if supported.
@@ -359,5 +415,7 @@ pub fn stage(c: &Constructor) -> usize {
         Constructor::Exciter(_) => 1,
         Constructor::Governor(_) => 2,
         Constructor::Stabilizer(_) => 3,
+        Constructor::Electrical(_) => 1,
+        Constructor::Plant(_) => 2,
     }
 }

@@ -387,6 +387,8 @@ fn kind(c: &Constructor) -> &'static str {
         Constructor::Exciter(_) => "exciter",
         Constructor::Governor(_) => "governor",
         Constructor::Stabilizer(_) => "stabilizer",
+        Constructor::Electrical(_) => "electrical control",
+        Constructor::Plant(_) => "plant control",
     }
 }
 

@@ -302,8 +302,10 @@ fn record(t: &[Tok], file: &Path, case: &Case) -> Result<DyrRecord, ParseError> 
     let layout = model_layout(&model);
     let mut values = Vec::with_capacity(t.len().saturating_sub(3));
     for v in &t[3..] {
-        match v.text.parse::<f64>() {
+        match v.text.trim().parse::<f64>() {
             Ok(x) if x.is_finite() => values.push(x),
+            // REPCA1's quoted circuit ID ICON may be a letter: kept as NaN, checked by the model.
+            Err(_) if v.quoted && model == "REPCA1" => values.push(f64::NAN),
             // Unsupported models may carry strings (e.g. USRMDL names): kept out of `values`.
             _ if layout.is_none() => {}
             _ => {

@@ -14,10 +14,10 @@
 // `!(a > b)` on purpose: it also rejects NaN parameters.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use super::blocks::dual::{sclamp, smin};
-use super::genrou::{dual_jacobian, eval_fixed, MachineInput, Scalar};
+use super::blocks::dual::{dual_jacobian, sclamp, smin};
+use super::genrou::{MachineInput, Scalar};
 use crate::dynamics::device::{
-    bus_vi, bus_vr, Device, InitError, InitVars, ParamError, Placement, Ports, Var,
+    bus_vi, bus_vr, ConverterLinks, Device, InitError, InitVars, ParamError, Placement, Ports, Var,
 };
 
 /// Number of DYR values (1 ICON, 14 CONs).
@@ -134,8 +134,10 @@ pub mod state {
 
 /// Number of own states.
 pub const N_STATES: usize = 3;
-const N_LOCAL: usize = N_STATES + 2;
 const STATES: [&str; N_STATES] = ["ip", "iq", "vf"];
+/// Own algebraic variables when an electrical control is attached: the current commands it
+/// drives and the terminal powers it reads (MBASE).
+const ALGEBS: [&str; 4] = ["ipcmd", "iqcmd", "pe", "qe"];
 /// Below this voltage magnitude (pu) the current's direction is scaled down with |V|.
 const V_FLOOR: f64 = 1e-6;
 
@@ -153,9 +155,16 @@ pub struct Regca1 {
 impl Regca1 {
     /// Builds the converter of generator `input.generator`, states at `place.x0..`. The RAW
     /// ZSOURCE is not used (a current source has no Norton admittance).
+    /// With `input.outputs` (an electrical control attached) the commands are the algebraic
+    /// variables `ipcmd`, `iqcmd` that the control drives, and `pe`, `qe` are exposed.
     pub fn new(params: Params, input: MachineInput, place: Placement) -> Self {
         let own = (0..N_STATES).map(|i| Var::X(place.x0 + i));
-        let local: Vec<Var> = own.chain([bus_vr(input.bus), bus_vi(input.bus)]).collect();
+        let n_y = if input.outputs { ALGEBS.len() } else { 0 };
+        let algebs = (0..n_y).map(|k| Var::Y(place.y0 + k));
+        let local: Vec<Var> = own
+            .chain(algebs)
+            .chain([bus_vr(input.bus), bus_vi(input.bus)])
+            .collect();
         Regca1 {
             p: params,
             ports: Ports {
@@ -202,8 +211,16 @@ impl Regca1 {
         }
     }
 
-    fn residual<T: Scalar>(&self, z: &[T; N_LOCAL], out: &mut [T; N_LOCAL]) {
-        let [ip, iq, vf, vr, vi] = *z;
+    fn residual<T: Scalar>(&self, z: &[T], out: &mut [T]) {
+        let (ip, iq, vf) = (z[0], z[1], z[2]);
+        let ctl = self.m.outputs;
+        let (ipcmd, iqcmd) = if ctl {
+            (z[3], z[4])
+        } else {
+            (T::c(self.ipcmd), T::c(self.iqcmd))
+        };
+        let nb = if ctl { 7 } else { 3 };
+        let (vr, vi) = (z[nb], z[nb + 1]);
         let p = &self.p;
         let v2 = vr * vr + vi * vi;
         let vm = if v2.val() > V_FLOOR * V_FLOOR {
@@ -213,11 +230,11 @@ impl Regca1 {
         };
         let v_lvpl = if p.tfltr > 0.0 { vf } else { vm };
         let cmd = match p.lvpl(v_lvpl) {
-            Some(limit) => smin(T::c(self.ipcmd), limit),
-            None => T::c(self.ipcmd),
+            Some(limit) => smin(ipcmd, limit),
+            None => ipcmd,
         };
         out[0] = smin((cmd - ip) / p.tg, T::c(p.rrpwr));
-        out[1] = sclamp((-iq + self.iqcmd) / p.tg, p.iqrmin, p.iqrmax);
+        out[1] = sclamp((-iq + iqcmd) / p.tg, p.iqrmin, p.iqrmax);
         out[2] = if p.tfltr > 0.0 {
             (vm - vf) / p.tfltr
         } else {
@@ -226,9 +243,15 @@ impl Regca1 {
         let ip_out = ip * p.g_lv(vm);
         let iq_out = self.iq_out(iq, vm);
         // I = (Ip_out − j·Iq_out)·V/|V| on MBASE, injected: −I·MBASE/SBASE into the bus rows.
+        if ctl {
+            out[3] = -ipcmd + self.ipcmd;
+            out[4] = -iqcmd + self.iqcmd;
+            out[5] = vm * ip_out - z[5];
+            out[6] = vm * iq_out - z[6];
+        }
         let k = self.m.mbase / self.m.sbase;
-        out[3] = -(ip_out * vr + iq_out * vi) / vm * k;
-        out[4] = -(ip_out * vi - iq_out * vr) / vm * k;
+        out[nb] = -(ip_out * vr + iq_out * vi) / vm * k;
+        out[nb + 1] = -(ip_out * vi - iq_out * vr) / vm * k;
     }
 }
 
@@ -239,14 +262,37 @@ impl Device for Regca1 {
     fn state_names(&self) -> &'static [&'static str] {
         &STATES
     }
+    fn algeb_names(&self) -> &'static [&'static str] {
+        if self.m.outputs {
+            &ALGEBS
+        } else {
+            &[]
+        }
+    }
     fn ports(&self) -> &Ports {
         &self.ports
     }
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
-        eval_fixed::<N_LOCAL>(inputs, outputs, |z, out| self.residual(z, out));
+        self.residual(inputs, outputs);
     }
     fn jacobian(&self, _t: f64, inputs: &[f64], jac: &mut [f64]) {
-        dual_jacobian::<N_LOCAL>(inputs, jac, |z, out| self.residual(z, out));
+        let n = self.ports.outputs.len();
+        dual_jacobian(inputs, n, jac, |z, out| self.residual(z, out));
+    }
+    fn converter_links(&self) -> Option<ConverterLinks> {
+        let y = |k| Var::Y(self.place.y0 + k);
+        self.m.outputs.then(|| ConverterLinks {
+            generator: self.m.generator,
+            bus: self.m.bus,
+            bus_number: self.m.bus_number,
+            id: self.m.id.clone(),
+            ipcmd: y(0),
+            iqcmd: y(1),
+            pe: y(2),
+            qe: y(3),
+            mbase: self.m.mbase,
+            f_nominal: self.m.f_nominal,
+        })
     }
 
     /// `Ipcmd = P/(|V|·G_lv(|V|))`, `Iqcmd = Q/|V|` (MBASE), `Ip = Ipcmd`, `Iq = Iqcmd`,
@@ -286,6 +332,14 @@ impl Device for Regca1 {
         vars.set(Var::X(x0 + state::IP), ipcmd);
         vars.set(Var::X(x0 + state::IQ), self.iqcmd);
         vars.set(Var::X(x0 + state::VF), vm);
+        if self.m.outputs {
+            let y0 = self.place.y0;
+            vars.set(Var::Y(y0), ipcmd);
+            vars.set(Var::Y(y0 + 1), self.iqcmd);
+            let (ip_out, iq_out) = self.output_currents(ipcmd, self.iqcmd, vm);
+            vars.set(Var::Y(y0 + 2), vm * ip_out);
+            vars.set(Var::Y(y0 + 3), vm * iq_out);
+        }
         Ok(())
     }
 }
@@ -325,7 +379,7 @@ mod tests {
         Regca1::new(Params::from_values(values).unwrap(), input(p0, q0), place)
     }
 
-    fn residual_at_init(dev: &mut Regca1, v: (f64, f64)) -> [f64; N_LOCAL] {
+    fn residual_at_init(dev: &mut Regca1, v: (f64, f64)) -> [f64; 5] {
         let (mut x, mut y) = (vec![0.0; 3], vec![v.0, v.1]);
         dev.init(&mut InitVars {
             x: &mut x,
@@ -333,7 +387,7 @@ mod tests {
         })
         .unwrap();
         let inputs = [x[0], x[1], x[2], y[0], y[1]];
-        let mut out = [0.0; N_LOCAL];
+        let mut out = [0.0; 5];
         dev.eval(0.0, &inputs, &mut out);
         out
     }
