@@ -1,0 +1,154 @@
+//! REGCA1 + REECA1/REECB1 + REPCA1 in a grid (the RENA three-bus system of
+//! tests/data/psse/RENA): flat runs, and the voltage-dip logic of REECA1 during a fault
+//! against its closed form (Iqinj, the freeze of the integrators, the Q-priority limit).
+
+use std::path::{Path, PathBuf};
+
+use grid_model::case::Case;
+use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions};
+use grid_model::dynamics::event::EventSpec;
+use grid_model::dynamics::models::reeca1::state;
+use grid_model::dynamics::sim::{SimOptions, Simulation};
+use grid_model::dynamics::Var;
+use grid_model::io::dyr::{parse_dyr, read_dyr};
+use grid_model::io::psse_raw::read_raw;
+use grid_model::powerflow::{solve_ac, PfOptions};
+
+fn dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/psse/RENA")
+}
+
+fn case() -> Case {
+    read_raw(&dir().join("ThreeBusRenewable.raw")).unwrap()
+}
+
+/// The RENA converter with REECA1 (WECC example data: QFLAG 1, VFLAG 1, Q priority, dip at
+/// 0.9/1.1 pu, Kqv 2) and REPCA1 (voltage control, frequency droop 20 on).
+const REECA1_DYR: &str = "
+    102 'GENCLS' 1     0.0000       0.0000      /
+    103 'REGCA1' 1  0  0.02 10.0 0.9 0.4 1.22 1.2 0.9 0.5 -1.3 0.2 0.0 100.0 -100.0 0.0 /
+    103 'REECA1' 1  0 0 1 1 0 0
+        0.9 1.1 0.02 -0.05 0.05 2.0 1.05 -1.05 0.0 0.0 0.0 0.0 0.05
+        0.436 -0.436 1.1 0.9 0.0 0.1 0.0 40.0 1.0 0.02
+        99.0 -99.0 1.0 0.0 1.1 0.02
+        0.0 1.1 0.9 1.1 1.0 1.1 1.5 1.1
+        0.0 1.1 0.9 1.1 1.0 1.1 1.5 1.1 /
+    103 'REPCA1' 1  0 0 0 '1 ' 0 1 1
+        0.02 18.0 5.0 0.0 0.05 0.0 0.0 0.0 0.0 0.1 -0.1 -0.01 0.01 0.43 -0.43
+        1.0 0.05 0.25 -0.01 0.01 99.0 -99.0 1.2 0.0 0.1 20.0 20.0 /
+";
+
+fn built(case: &Case, dyr: Option<&str>, text: &str) -> BuiltModel {
+    let data = match dyr {
+        Some(f) => read_dyr(&dir().join(f), case).unwrap(),
+        None => parse_dyr(text, Path::new("reeca1.dyr"), case).unwrap(),
+    };
+    let pf = solve_ac(case, &PfOptions::default()).unwrap();
+    build(case, &data, &pf, &DynamicOptions::default()).unwrap()
+}
+
+/// Global index of local state `k` of the first device named `model`.
+fn state_of(b: &BuiltModel, model: &str, k: usize) -> usize {
+    let d = b.dae.devices().iter().find(|d| d.model() == model).unwrap();
+    match d.ports().inputs[k] {
+        Var::X(i) => i,
+        Var::Y(_) => panic!("state in y"),
+    }
+}
+
+#[test]
+fn every_flag_setting_runs_flat_for_ten_seconds() {
+    let case = case();
+    for dyr in [
+        Some("ThreeBus_REN_A_DEFAULT_FLAG.dyr"),
+        Some("ThreeBus_REN_A_FREQ_FLAG.dyr"),
+        Some("ThreeBus_REN_A_NOFREQFLAG_with_REF_FLAG.dyr"),
+        Some("ThreeBus_REN_A_NOFREQFLAG_with_REF_FLAG_no_V_FLAG.dyr"),
+        Some("ThreeBus_REN_A_NOFREQFLAG_with_REF_FLAG_Q_FLAG.dyr"),
+        None,
+    ] {
+        let b = built(&case, dyr, REECA1_DYR);
+        let conv = b
+            .dae
+            .devices()
+            .iter()
+            .find_map(|d| d.converter_links())
+            .unwrap();
+        let mut sim = Simulation::new(b.dae, b.x0, b.y0, 0.0, SimOptions::default()).unwrap();
+        let (p0, q0) = (sim.var(conv.pe), sim.var(conv.qe));
+        let mut worst = 0.0f64;
+        sim.run_until(10.0, |s| {
+            worst = worst
+                .max((s.var(conv.pe) - p0).abs())
+                .max((s.var(conv.qe) - q0).abs());
+            true
+        })
+        .unwrap();
+        assert!(worst < 1e-8, "{dyr:?}: |ΔP|, |ΔQ| up to {worst:e}");
+    }
+}
+
+#[test]
+fn a_fault_dip_freezes_the_v_integrator_and_injects_kqv_times_the_error() {
+    let case = case();
+    let b = built(&case, None, REECA1_DYR);
+    assert!(b.warnings.is_empty(), "{:?}", b.warnings);
+    let (vf, xv) = (
+        state_of(&b, "REECA1", state::VF),
+        state_of(&b, "REECA1", state::XV),
+    );
+    let conv = b
+        .dae
+        .devices()
+        .iter()
+        .find_map(|d| d.converter_links())
+        .unwrap();
+    let b103 = case.buses.iter().position(|b| b.number == 103).unwrap();
+    let vref0 = b.y0[2 * b103].hypot(b.y0[2 * b103 + 1]);
+    let mut sim = Simulation::new(b.dae, b.x0, b.y0, 0.0, SimOptions::default()).unwrap();
+    let fault: EventSpec = "fault:103:1.0:1.1:0.05".parse().unwrap();
+    sim.schedule(fault.resolve(&case).unwrap());
+    let (mut in_dip, mut xv_at_start, mut checked) = (0usize, None, 0usize);
+    let mut q_peak = f64::NEG_INFINITY;
+    sim.run_until(1.5, |s| {
+        let vt = s.bus_vm(b103);
+        if s.t() > 1.0 && s.t() < 1.1 && vt < 0.9 {
+            in_dip += 1;
+            let x = s.var(Var::X(xv));
+            let x_start = *xv_at_start.get_or_insert(x);
+            assert_eq!(
+                x,
+                x_start,
+                "V integrator moved during the dip at t {}",
+                s.t()
+            );
+            // Iqcmd = clamp(xv + clamp(Kqv·db(Vref0 − Vtf), Iql1, Iqh1), ±min(VDL1, Imax)).
+            let err = vref0 - s.var(Var::X(vf));
+            let db = if err > 0.05 {
+                err - 0.05
+            } else if err < -0.05 {
+                err + 0.05
+            } else {
+                0.0
+            };
+            let iqinj = (2.0 * db).clamp(-1.05, 1.05);
+            let want = (x + iqinj).clamp(-1.1, 1.1);
+            let got = s.var(conv.iqcmd);
+            assert!(
+                (got - want).abs() < 1e-6,
+                "t {}: Iqcmd {got} against {want}",
+                s.t()
+            );
+            checked += usize::from(iqinj > 0.0);
+            q_peak = q_peak.max(s.var(conv.qe) / vt);
+        }
+        true
+    })
+    .unwrap();
+    assert!(
+        in_dip > 10 && checked > 10,
+        "{in_dip} dip samples, {checked} with Iqinj"
+    );
+    // The injected reactive current rises well above the pre-fault 0.1 pu.
+    assert!(q_peak > 0.5, "reactive current during the dip {q_peak}");
+}
