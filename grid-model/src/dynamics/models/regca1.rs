@@ -7,8 +7,9 @@
 //! |V| ─▶ 1/(1 + s·Tfltr) ─Vf─▶ LVPL characteristic (Zerox, Brkpt, Lvpl1)
 //! I = (Ip_out − j·Iq_out)·V/|V|   (P = |V|·Ip_out, Q = |V|·Iq_out, MBASE)
 //! ```
-//! Without an electrical control (REECA1) the commands `Ipcmd`, `Iqcmd` are the constants of
-//! the power-flow point, as in PSS/E and ANDES when REGCA1 runs alone. The converter has no
+//! Without an electrical control the commands `Ipcmd`, `Iqcmd` are the constants of the
+//! power-flow point, as in PSS/E and ANDES when REGCA1 runs alone; with one (REECA1/REECB1)
+//! they are algebraic variables it drives ([`ConverterLinks`]). The converter has no
 //! rotor: it fills the machine slot of its generator but exposes no [`MachineLinks`], and its
 //! current, aligned with the terminal voltage, is the same in every island frame.
 // `!(a > b)` on purpose: it also rejects NaN parameters.
