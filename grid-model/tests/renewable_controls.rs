@@ -152,3 +152,62 @@ fn a_fault_dip_freezes_the_v_integrator_and_injects_kqv_times_the_error() {
     // The injected reactive current rises well above the pre-fault 0.1 pu.
     assert!(q_peak > 0.5, "reactive current during the dip {q_peak}");
 }
+
+/// IEEE 39 with generator 34's machine records removed (the builder gives it the REGCA1
+/// stand-in) and a REECA1 + REPCA1 (FFLAG 1, droop 20, deadband ±0.0006 pu) in the DYR.
+const IEEE39_34_CONTROLS: &str = "
+34 'REECA1' 1  0 0 1 1 0 0
+    0.9 1.1 0.02 -0.05 0.05 2.0 1.05 -1.05 0.0 0.0 0.0 0.0 0.05
+    0.436 -0.436 1.1 0.9 0.0 0.1 0.0 40.0 1.0 0.02
+    99.0 -99.0 1.0 0.0 1.1 0.02
+    0.0 1.1 0.9 1.1 1.0 1.1 1.5 1.1
+    0.0 1.1 0.9 1.1 1.0 1.1 1.5 1.1 /
+34 'REPCA1' 1  0 0 0 '1' 0 1 1
+    0.02 18.0 5.0 0.0 0.05 0.0 0.0 0.0 0.0 0.1 -0.1 -0.01 0.01 0.43 -0.43
+    1.0 0.05 0.25 -0.0006 0.0006 99.0 -99.0 1.0 0.0 0.1 20.0 20.0 /
+";
+
+/// The converter stand-in of a generator with no machine record gains the electrical and
+/// plant controls the DYR gives it; the plant then answers a generator trip with droop.
+#[test]
+fn a_converter_stand_in_gains_the_controls_of_the_dyr_and_responds_to_frequency() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let case = read_raw(&repo.join("cases/ieee39/ieee39.raw")).unwrap();
+    let base = std::fs::read_to_string(repo.join("cases/ieee39/ieee39_ref.dyr")).unwrap();
+    let mut text: String = base
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("34 "))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    text.push_str(IEEE39_34_CONTROLS);
+    let b = built(&case, None, &text);
+    assert!(b
+        .warnings
+        .iter()
+        .any(|w| w.contains("substituted by REGCA1")));
+    let models: Vec<&str> = b.dae.devices().iter().map(|d| d.model()).collect();
+    assert!(models.contains(&"REECA1") && models.contains(&"REPCA1"));
+    let conv = b
+        .dae
+        .devices()
+        .iter()
+        .find_map(|d| d.converter_links())
+        .unwrap();
+    let mut sim = Simulation::new(b.dae, b.x0, b.y0, 0.0, SimOptions::default()).unwrap();
+    let p0 = sim.var(conv.pe);
+    let trip: EventSpec = "gentrip:38:1.0".parse().unwrap();
+    sim.schedule(trip.resolve(&case).unwrap());
+    let mut before = 0.0f64;
+    sim.run_until(10.0, |s| {
+        if s.t() < 1.0 {
+            before = before.max((s.var(conv.pe) - p0).abs());
+        }
+        true
+    })
+    .unwrap();
+    assert!(before < 1e-8, "not flat before the trip: {before:e}");
+    // Under-frequency after the loss of 830 MW: the plant raises its output (Dup = 20).
+    let p10 = sim.var(conv.pe);
+    eprintln!("converter at bus 34: P {p0:.4} → {p10:.4} pu (MBASE) 9 s after the trip of 38");
+    assert!(p10 > p0 + 0.02, "P {p0} → {p10} pu (MBASE) after the trip");
+}

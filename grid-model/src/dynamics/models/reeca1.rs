@@ -12,8 +12,6 @@
 //! ```
 //! A voltage dip (`Vt < Vdip` or `Vt > Vup`) freezes the Q and V integrators, the Iq lag and
 //! Pord. The current limits follow PQFLAG (Q or P priority) with the VDL1/VDL2 tables.
-// `!(a > b)` on purpose: it also rejects NaN parameters.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::blocks::dual::{dual_jacobian, sclamp, smin};
 use super::genrou::Scalar;
@@ -791,7 +789,7 @@ pub(crate) mod tests {
         // P priority: Ipcmd = min(Pord/V, VDL2, Imax), Iqmax = sqrt(Imax² − Ipcmd²).
         let mut dev = device(&with_flags(0.0, 1.0, 0.0, 1.0));
         dev.init(&mut InitVars {
-            x: &mut vec![0.0; 6],
+            x: &mut [0.0; 6],
             y: &mut y_at(1.0, 0.8, 0.1),
         })
         .unwrap();
@@ -806,7 +804,7 @@ pub(crate) mod tests {
         vals[6 + 29..6 + 37].copy_from_slice(&[0.2, 0.3, 0.5, 0.6, 0.9, 1.0, 1.5, 1.1]);
         let mut dev = device(&vals);
         dev.init(&mut InitVars {
-            x: &mut vec![0.0; 6],
+            x: &mut [0.0; 6],
             y: &mut y_at(1.0, 0.8, 0.1),
         })
         .unwrap();
@@ -875,7 +873,7 @@ pub(crate) mod tests {
         let mut dev = device(&vals);
         let e = dev
             .init(&mut InitVars {
-                x: &mut vec![0.0; 6],
+                x: &mut [0.0; 6],
                 y: &mut y_at(1.0, 0.8, 0.1),
             })
             .unwrap_err();

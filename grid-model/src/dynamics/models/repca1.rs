@@ -13,8 +13,6 @@
 //! P, Q and I are the plant's own output (ICONs BRCH_FROM = BRCH_TO = 0); `Vreg` is the
 //! regulated bus (ICON IREG, 0 = the terminal). The integrator of the Q PI is frozen while
 //! `Vreg < Vfrz`.
-// `!(a > b)` on purpose: it also rejects NaN parameters.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 use super::blocks::dual::{dual_jacobian, sclamp};
 use super::genrou::Scalar;
