@@ -14,6 +14,7 @@
 //! Pord. The current limits follow PQFLAG (Q or P priority) with the VDL1/VDL2 tables.
 
 use super::blocks::dual::{dual_jacobian, sclamp, smin};
+use super::blocks::widen;
 use super::genrou::Scalar;
 use crate::dynamics::device::{
     bus_vi, bus_vr, BusLookup, ConverterLinks, Device, ElectricalLinks, InitError, InitVars,
@@ -294,6 +295,33 @@ fn headroom<T: Scalar>(a: f64, b: T) -> T {
     }
 }
 
+/// Integrator state limits of the blocks in use.
+fn limits_of(p: &Params) -> Vec<LocalLimit> {
+    let mut limits = Vec::new();
+    if p.qflag && p.vflag && p.kqi != 0.0 {
+        limits.push(LocalLimit {
+            state: state::XQ,
+            lo: p.vmin,
+            hi: p.vmax,
+        });
+    }
+    if p.qflag && p.kvi != 0.0 {
+        limits.push(LocalLimit {
+            state: state::XV,
+            lo: -p.imax,
+            hi: p.imax,
+        });
+    }
+    if p.tpord > 0.0 {
+        limits.push(LocalLimit {
+            state: state::PORD,
+            lo: p.pmin,
+            hi: p.pmax,
+        });
+    }
+    limits
+}
+
 /// The signals of one evaluation that tests and initialisation read.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Signals<T> {
@@ -370,29 +398,7 @@ impl Reec {
             .chain([bus_vr(conv.bus), bus_vi(conv.bus), conv.pe, conv.qe])
             .collect();
         let outputs: Vec<Var> = own.chain([conv.ipcmd, conv.iqcmd]).collect();
-        let x = |s: usize| s;
-        let mut limits = Vec::new();
-        if p.qflag && p.vflag && p.kqi != 0.0 {
-            limits.push(LocalLimit {
-                state: x(state::XQ),
-                lo: p.vmin,
-                hi: p.vmax,
-            });
-        }
-        if p.qflag && p.kvi != 0.0 {
-            limits.push(LocalLimit {
-                state: x(state::XV),
-                lo: -p.imax,
-                hi: p.imax,
-            });
-        }
-        if p.tpord > 0.0 {
-            limits.push(LocalLimit {
-                state: x(state::PORD),
-                lo: p.pmin,
-                hi: p.pmax,
-            });
-        }
+        let limits = limits_of(&p);
         Ok(Reec {
             p,
             conv: conv.clone(),
@@ -554,22 +560,23 @@ impl Reec {
         let vt = (vr * vr + vi * vi).sqrt();
         let (ipcmd0, iqcmd0) = (vars.get(self.conv.ipcmd), vars.get(self.conv.iqcmd));
         let (pe0, qe0) = (vars.get(self.conv.pe), vars.get(self.conv.qe));
-        if self.is_dip(vt) {
-            return Err(self.err(format!(
-                "initial terminal voltage {vt:.4} pu is a dip (VDIP {}, VUP {})",
-                p.vdip, p.vup
-            )));
-        }
         let vp = vt.max(V_DIV);
         self.vref0 = if p.vref0 == 0.0 { vt } else { p.vref0 };
-        let pord0 = ipcmd0 * vp;
-        let tol = 1e-9;
-        if pord0 < p.pmin - tol || pord0 > p.pmax + tol {
-            return Err(self.err(format!(
-                "initial power order {pord0:.4} pu outside [PMIN {}, PMAX {}]",
-                p.pmin, p.pmax
-            )));
+        if self.is_dip(vt) {
+            // Frozen states are at rest anyway; Iqinj must vanish for the point to hold.
+            let e = deadband(self.vref0 - vt, p.dbd1, p.dbd2);
+            if e * p.kqv != 0.0 {
+                return Err(self.err(format!(
+                    "initial terminal voltage {vt:.4} pu is a dip (VDIP {}, VUP {}) with Iqinj ≠ 0 (VREF0 {})",
+                    p.vdip, p.vup, p.vref0
+                )));
+            }
+            self.notes.push(format!(
+                "{} at bus {}: starts in a voltage dip ({vt:.4} pu outside [VDIP {}, VUP {}]): integrators frozen until it ends",
+                p.model, self.conv.bus_number, p.vdip, p.vup
+            ));
         }
+        let pord0 = ipcmd0 * vp;
         // The Q reference that holds the power-flow point.
         let qlim0 = if !p.qflag {
             iqcmd0 * vp
@@ -578,18 +585,24 @@ impl Reec {
         } else {
             vt - p.vref1
         };
-        if p.qflag && (vt < p.vmin - tol || vt > p.vmax + tol) {
-            return Err(self.err(format!(
-                "initial voltage reference {vt:.4} pu outside [VMIN {}, VMAX {}]",
-                p.vmin, p.vmax
-            )));
+        let who = format!("{} at bus {}", p.model, self.conv.bus_number);
+        let n = &mut self.notes;
+        let q = &mut self.p;
+        (q.pmin, q.pmax) = widen(n, &who, ("PMIN", "PMAX"), pord0, (q.pmin, q.pmax));
+        (q.qmin, q.qmax) = widen(n, &who, ("QMIN", "QMAX"), qlim0, (q.qmin, q.qmax));
+        if q.qflag {
+            (q.vmin, q.vmax) = widen(n, &who, ("VMIN", "VMAX"), vt, (q.vmin, q.vmax));
         }
-        if qlim0 < p.qmin - tol || qlim0 > p.qmax + tol {
-            return Err(self.err(format!(
-                "initial reactive power reference {qlim0:.4} pu outside [QMIN {}, QMAX {}]",
-                p.qmin, p.qmax
-            )));
+        let i0 = ipcmd0.hypot(iqcmd0);
+        if i0 > q.imax {
+            n.push(format!(
+                "{who}: initial current {i0:.6} above IMAX = {}: IMAX set to it",
+                q.imax
+            ));
+            q.imax = i0;
         }
+        self.limits = limits_of(q);
+        let p = self.p.clone();
         if p.pfflag {
             if pe0 != 0.0 {
                 self.tan_pf = qlim0 / pe0;
@@ -669,7 +682,9 @@ impl Device for Reec {
         })
     }
     /// States and `Pref`, `Qext` such that every derivative is zero and the commands equal
-    /// the converter's power-flow commands; fails when a limit excludes that point.
+    /// the converter's power-flow commands; limits that exclude that point are widened with
+    /// a note (PMIN/PMAX, QMIN/QMAX, VMIN/VMAX, IMAX); fails where no widening helps (a dip
+    /// with Iqinj ≠ 0, PFFLAG 1 at P = 0, VDL1/VDL2 or Ipmin = 0 cutting the commands).
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         self.init_steady(vars)
     }
@@ -867,17 +882,47 @@ pub(crate) mod tests {
     }
 
     #[test]
-    fn limits_that_exclude_the_power_flow_point_fail_init() {
+    fn limits_that_exclude_the_power_flow_point_are_widened_with_a_note() {
         let mut vals = with_flags(0.0, 1.0, 0.0, 0.0);
         vals[6 + 25] = 0.5; // PMAX below P = 0.8
+        vals[6 + 27] = 0.7; // IMAX below |I| = 0.806
         let mut dev = device(&vals);
-        let e = dev
+        let (mut x, mut y) = ([0.0; 6], y_at(1.0, 0.8, 0.1));
+        dev.init(&mut InitVars {
+            x: &mut x,
+            y: &mut y,
+        })
+        .unwrap();
+        assert!((dev.params().pmax - 0.8).abs() < 1e-12);
+        assert!((dev.params().imax - 0.8f64.hypot(0.1)).abs() < 1e-12);
+        let notes = dev.warnings().join("; ");
+        assert!(notes.contains("PMAX") && notes.contains("IMAX"), "{notes}");
+        let z = inputs(&dev, &x, &y);
+        let mut out = vec![f64::NAN; 10];
+        dev.eval(0.0, &z, &mut out);
+        assert!(out.iter().all(|r| r.abs() < 1e-12), "{out:?}");
+        // A dip at the initial point is at rest when Iqinj vanishes there (VREF0 = 0) and
+        // refused when it does not.
+        let mut vals = with_flags(0.0, 1.0, 1.0, 0.0);
+        vals[6 + 1] = 0.99; // VUP below V = 1
+        let mut dev = device(&vals);
+        dev.init(&mut InitVars {
+            x: &mut [0.0; 6],
+            y: &mut y_at(1.0, 0.8, 0.1),
+        })
+        .unwrap();
+        assert!(dev
+            .warnings()
+            .iter()
+            .any(|w| w.contains("starts in a voltage dip")));
+        vals[6 + 8] = 1.2; // VREF0
+        let e = device(&vals)
             .init(&mut InitVars {
                 x: &mut [0.0; 6],
                 y: &mut y_at(1.0, 0.8, 0.1),
             })
             .unwrap_err();
-        assert!(e.message.contains("PMAX"), "{e}");
+        assert!(e.message.contains("Iqinj"), "{e}");
         let mut vals = TYPICAL;
         vals[2] = 3.0;
         assert_eq!(Params::from_values(&vals).unwrap_err().field, "VFLAG");

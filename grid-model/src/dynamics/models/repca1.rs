@@ -15,6 +15,7 @@
 //! `Vreg < Vfrz`.
 
 use super::blocks::dual::{dual_jacobian, sclamp};
+use super::blocks::widen;
 use super::genrou::Scalar;
 use super::reeca1::{deadband, flag, num, time};
 use crate::dynamics::device::{
@@ -168,6 +169,26 @@ impl Params {
     }
 }
 
+/// Integrator state limits of the blocks in use.
+fn limits_of(p: &Params) -> Vec<LocalLimit> {
+    let mut limits = Vec::new();
+    if p.ki != 0.0 {
+        limits.push(LocalLimit {
+            state: state::XQ,
+            lo: p.qmin,
+            hi: p.qmax,
+        });
+    }
+    if p.fflag && p.kig != 0.0 {
+        limits.push(LocalLimit {
+            state: state::XP,
+            lo: p.pmin,
+            hi: p.pmax,
+        });
+    }
+    limits
+}
+
 /// Local state indices.
 pub mod state {
     /// Filtered (compensated) regulated voltage.
@@ -204,6 +225,7 @@ pub struct Repca1 {
     ports: Ports,
     place: Placement,
     limits: Vec<LocalLimit>,
+    notes: Vec<String>,
     frame_speed: f64,
     wb: f64,
     vref: f64,
@@ -239,21 +261,7 @@ impl Repca1 {
         }
         inputs.extend([conv.pe, conv.qe]);
         let outputs: Vec<Var> = own.chain([links.pref, links.qext]).collect();
-        let mut limits = Vec::new();
-        if p.ki != 0.0 {
-            limits.push(LocalLimit {
-                state: state::XQ,
-                lo: p.qmin,
-                hi: p.qmax,
-            });
-        }
-        if p.fflag && p.kig != 0.0 {
-            limits.push(LocalLimit {
-                state: state::XP,
-                lo: p.pmin,
-                hi: p.pmax,
-            });
-        }
+        let limits = limits_of(&p);
         Ok(Repca1 {
             p,
             links: links.clone(),
@@ -262,6 +270,7 @@ impl Repca1 {
             ports: Ports { inputs, outputs },
             place,
             limits,
+            notes: Vec::new(),
             frame_speed: 1.0,
             wb: 2.0 * std::f64::consts::PI * conv.f_nominal,
             vref: 0.0,
@@ -380,15 +389,6 @@ impl Repca1 {
         out[n + 1] = qext - self.qext0;
         (pref, qext, f)
     }
-
-    fn err(&self, message: String) -> InitError {
-        InitError {
-            model: "REPCA1",
-            bus: self.links.converter.bus_number,
-            id: self.links.converter.id.clone(),
-            message,
-        }
-    }
 }
 
 impl Device for Repca1 {
@@ -403,6 +403,9 @@ impl Device for Repca1 {
     }
     fn limits(&self) -> &[LocalLimit] {
         &self.limits
+    }
+    fn warnings(&self) -> &[String] {
+        &self.notes
     }
     fn eval(&self, _t: f64, inputs: &[f64], outputs: &mut [f64]) {
         self.residual(inputs, outputs);
@@ -421,10 +424,9 @@ impl Device for Repca1 {
     }
 
     /// Vref (REFFLAG 1) or Qref (0), the plant P reference and every state such that the
-    /// outputs equal the electrical control's initial `Pref`, `Qext` at rest; fails when
-    /// those lie outside `[Qmin, Qmax]` or `[Pmin, Pmax]`.
+    /// outputs equal the electrical control's initial `Pref`, `Qext` at rest; `[Qmin, Qmax]`
+    /// and `[Pmin, Pmax]` are widened (with a note) to contain them.
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
-        let p = self.p.clone();
         let z0: Vec<f64> = self.ports.inputs.iter().map(|v| vars.get(*v)).collect();
         let n = N_STATES;
         let (vr, vi) = (z0[n], z0[n + 1]);
@@ -432,19 +434,14 @@ impl Device for Repca1 {
         let (pe, qe) = (z0[k], z0[k + 1]);
         self.pref0 = vars.get(self.links.pref);
         self.qext0 = vars.get(self.links.qext);
-        let tol = 1e-9;
-        if self.qext0 < p.qmin - tol || self.qext0 > p.qmax + tol {
-            return Err(self.err(format!(
-                "initial Qext {:.4} pu outside [QMIN {}, QMAX {}]",
-                self.qext0, p.qmin, p.qmax
-            )));
+        let who = format!("REPCA1 at bus {}", self.links.converter.bus_number);
+        let (notes, q) = (&mut self.notes, &mut self.p);
+        (q.qmin, q.qmax) = widen(notes, &who, ("QMIN", "QMAX"), self.qext0, (q.qmin, q.qmax));
+        if q.fflag {
+            (q.pmin, q.pmax) = widen(notes, &who, ("PMIN", "PMAX"), self.pref0, (q.pmin, q.pmax));
         }
-        if p.fflag && (self.pref0 < p.pmin - tol || self.pref0 > p.pmax + tol) {
-            return Err(self.err(format!(
-                "initial Pref {:.4} pu outside [PMIN {}, PMAX {}]",
-                self.pref0, p.pmin, p.pmax
-            )));
-        }
+        self.limits = limits_of(q);
+        let p = self.p.clone();
         let x0 = self.place.x0;
         let set = |vars: &mut InitVars<'_>, s: usize, v: f64| vars.set(Var::X(x0 + s), v);
         set(vars, state::QF, qe);
@@ -631,6 +628,20 @@ mod tests {
         x[state::VF] = dev.vref() - 0.5;
         dev.residual(&inputs(&dev, &x, &y), &mut out);
         assert!((out[state::XQ] - 15.0 * 0.4).abs() < 1e-12, "{out:?}");
+        // A Q PI range that excludes the initial Qext is widened, with a note.
+        let mut narrow = flags(0.0, 1.0, 0.0);
+        narrow[7 + 13] = 0.05;
+        let mut dev = device(&narrow);
+        let (mut x, mut y) = (vec![0.0; N_STATES], y0());
+        dev.init(&mut InitVars {
+            x: &mut x,
+            y: &mut y,
+        })
+        .unwrap();
+        assert_eq!(dev.params().qmax, 0.1);
+        assert!(dev.warnings()[0].contains("QMAX"), "{:?}", dev.warnings());
+        dev.residual(&inputs(&dev, &x, &y), &mut out);
+        assert!(out.iter().all(|r| r.abs() < 1e-12), "{out:?}");
         let mut bad = RENA;
         bad[1] = 5.0;
         assert_eq!(Params::from_values(&bad).unwrap_err().field, "BRCH_FROM");
