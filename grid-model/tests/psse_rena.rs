@@ -34,7 +34,7 @@ fn dir() -> PathBuf {
 type Sample = [f64; 5];
 
 /// Runs the RENA system with `dyr` to `t_end`, line 101–103 opened at 1 s, at PSS/E's 5 ms
-/// step; returns the samples and the models built.
+/// step (`PSSE_H` overrides it); returns the samples and the models built.
 fn run(dyr: &str, t_end: f64) -> (Vec<Sample>, Vec<&'static str>) {
     let case = read_raw(&dir().join("ThreeBusRenewable.raw")).unwrap();
     let data = read_dyr(&dir().join(dyr), &case).unwrap();
@@ -53,8 +53,15 @@ fn run(dyr: &str, t_end: f64) -> (Vec<Sample>, Vec<&'static str>) {
         .expect("REGCA1 with an electrical control");
     let bus = |n: u32| case.buses.iter().position(|b| b.number == n).unwrap();
     let (b102, b103) = (bus(102), bus(103));
-    let mut sim =
-        Simulation::new(built.dae, built.x0, built.y0, 0.0, SimOptions::default()).unwrap();
+    let h = std::env::var("PSSE_H")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(0.005);
+    let opts = SimOptions {
+        h,
+        ..SimOptions::default()
+    };
+    let mut sim = Simulation::new(built.dae, built.x0, built.y0, 0.0, opts).unwrap();
     let trip: EventSpec = "trip:101-103-1:1.0".parse().unwrap();
     sim.schedule(trip.resolve(&case).unwrap());
     let mut out = Vec::new();
