@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use dae_solver::DaeProblem;
 use grid_model::case::Case;
 use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions};
 use grid_model::dynamics::event::EventSpec;
@@ -44,7 +45,16 @@ fn built(case: &Case, dyr: Option<&str>, text: &str) -> BuiltModel {
         None => parse_dyr(text, Path::new("reeca1.dyr"), case).unwrap(),
     };
     let pf = solve_ac(case, &PfOptions::default()).unwrap();
-    build(case, &data, &pf, &DynamicOptions::default()).unwrap()
+    let b = build(case, &data, &pf, &DynamicOptions::default()).unwrap();
+    let dae = &b.dae;
+    let (mut f, mut g) = (vec![0.0; dae.n_diff()], vec![0.0; dae.n_alg()]);
+    dae.residual(0.0, &b.x0, &b.y0, &mut f, &mut g);
+    let worst = f.iter().chain(&g).fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(
+        worst < 1e-9,
+        "{dyr:?}: residual {worst:e} at the initial point"
+    );
+    b
 }
 
 /// Global index of local state `k` of the first device named `model`.
@@ -210,4 +220,54 @@ fn a_converter_stand_in_gains_the_controls_of_the_dyr_and_responds_to_frequency(
     let p10 = sim.var(conv.pe);
     eprintln!("converter at bus 34: P {p0:.4} → {p10:.4} pu (MBASE) 9 s after the trip of 38");
     assert!(p10 > p0 + 0.02, "P {p0} → {p10} pu (MBASE) after the trip");
+}
+
+/// REPCA1 monitoring branch 103–102 (measured at 103, circuit 1) instead of the plant's own
+/// output: it starts at rest with its P filter at the branch's power-flow flow, and runs flat.
+#[test]
+fn a_monitored_branch_is_measured_at_its_from_end() {
+    let case = case();
+    let text = std::fs::read_to_string(dir().join("ThreeBus_REN_A_NOFREQFLAG_with_REF_FLAG.dyr"))
+        .unwrap()
+        .replace(
+            "0           0           0    '0 '        0       1       0",
+            "0         103         102    '1 '        0       1       1",
+        );
+    let b = built(&case, None, &text);
+    let pf = state_of(
+        &b,
+        "REPCA1",
+        grid_model::dynamics::models::repca1::state::PF,
+    );
+    let k = case
+        .branches
+        .iter()
+        .position(|br| {
+            let n = |i: usize| case.buses[i].number;
+            (n(br.from), n(br.to)) == (102, 103)
+        })
+        .unwrap();
+    let p_init = b.x0[pf];
+    let mut sim = Simulation::new(b.dae, b.x0, b.y0, 0.0, SimOptions::default()).unwrap();
+    let b103 = case.buses.iter().position(|b| b.number == 103).unwrap();
+    // Case branch 102 → 103: the current into it at bus 103 is its to-end current.
+    let (_, i_to) = sim.branch_currents(k);
+    let s = sim.bus_voltage(b103) * i_to.conj();
+    assert!(
+        (p_init - s.re).abs() < 1e-12,
+        "P filter {p_init}, branch flow {}",
+        s.re
+    );
+    assert!(
+        (s.re - 0.4).abs() > 0.05,
+        "branch flow {} is not the plant output",
+        s.re
+    );
+    let mut worst = 0.0f64;
+    sim.run_until(5.0, |s| {
+        worst = worst.max((s.var(Var::X(pf)) - p_init).abs());
+        true
+    })
+    .unwrap();
+    assert!(worst < 1e-8, "P filter moved by {worst:e} in a flat run");
 }

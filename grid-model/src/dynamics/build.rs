@@ -378,7 +378,9 @@ impl Builder<'_> {
                     })?;
                 let case = self.case;
                 let lookup = move |n: i64| bus_index(case, n);
-                let dev = make(&rec.values, &links, &lookup, self.place()).map_err(param_err)?;
+                let branches = move |f: i64, t: i64, ckt: f64| monitored_branch(case, f, t, ckt);
+                let dev = make(&rec.values, &links, &lookup, &branches, self.place())
+                    .map_err(param_err)?;
                 let d = self.push(dev, Some(rec));
                 self.dependents[e].push(d);
                 self.attached[g][1] = true;
@@ -496,6 +498,51 @@ impl Builder<'_> {
 fn bus_index(case: &Case, n: i64) -> Option<usize> {
     let n = u32::try_from(n).ok()?;
     case.buses.iter().position(|b| b.number == n)
+}
+
+/// The in-service branch between buses numbered `from` and `to` with circuit `ckt` (NaN, a
+/// letter in the DYR: the only such branch), measured at `from`.
+fn monitored_branch(
+    case: &Case,
+    from: i64,
+    to: i64,
+    ckt: f64,
+) -> Result<super::device::MonitoredBranch, String> {
+    let (f, t) = match (bus_index(case, from), bus_index(case, to)) {
+        (Some(f), Some(t)) => (f, t),
+        _ => return Err(format!("no bus {from} or {to} in the case")),
+    };
+    let same_ckt = |id: &str| ckt.is_nan() || id.trim().parse::<f64>().ok() == Some(ckt);
+    let found: Vec<usize> = (0..case.branches.len())
+        .filter(|&k| {
+            let br = &case.branches[k];
+            br.in_service
+                && ((br.from == f && br.to == t) || (br.from == t && br.to == f))
+                && same_ckt(&br.ckt)
+        })
+        .collect();
+    let [k] = found[..] else {
+        return Err(format!(
+            "{} in-service branches {from}–{to} match the circuit (need one)",
+            found.len()
+        ));
+    };
+    let br = &case.branches[k];
+    let s = crate::network::BranchStamp::of(br)
+        .ok_or_else(|| format!("branch {from}–{to} has a zero series impedance"))?;
+    let (y_self, y_other) = if br.from == f {
+        (s.ff, s.ft)
+    } else {
+        (s.tt, s.tf)
+    };
+    Ok(super::device::MonitoredBranch {
+        branch: k,
+        end: f,
+        other: t,
+        y_self,
+        y_other,
+        sbase: case.base_mva,
+    })
 }
 
 /// A device's build note with the record it came from: `origin: note`, where a note's own

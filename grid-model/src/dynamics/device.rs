@@ -202,6 +202,28 @@ pub struct ElectricalLinks {
 /// Index of a bus from its external number, for controllers that regulate a remote bus.
 pub type BusLookup<'a> = &'a dyn Fn(i64) -> Option<usize>;
 
+/// A branch whose flow a plant controller measures at one end: the current into the branch
+/// there is `I = y_self·V_end + y_other·V_other` (pu on the system base).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MonitoredBranch {
+    /// Index of the branch in `Case::branches`.
+    pub branch: usize,
+    /// Bus index of the measuring end.
+    pub end: usize,
+    /// Bus index of the other end.
+    pub other: usize,
+    /// Self admittance at the measuring end (pu, system base).
+    pub y_self: Complex64,
+    /// Transfer admittance to the other end (pu, system base).
+    pub y_other: Complex64,
+    /// System base, MVA.
+    pub sbase: f64,
+}
+
+/// The branch between buses numbered `from` and `to` (circuit `ckt`; NaN: the only one),
+/// measured at `from`, or why there is none.
+pub type BranchLookup<'a> = &'a dyn Fn(i64, i64, f64) -> Result<MonitoredBranch, String>;
+
 /// A parameter that fails validation, reported against the DYR field name.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{field}: {message}")]

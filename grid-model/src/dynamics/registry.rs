@@ -3,7 +3,8 @@
 //! Adding a model means one file in [`super::models`] and one entry here.
 
 use super::device::{
-    BusLookup, ConverterLinks, Device, ElectricalLinks, MachineLinks, ParamError, Placement,
+    BranchLookup, BusLookup, ConverterLinks, Device, ElectricalLinks, MachineLinks, ParamError,
+    Placement,
 };
 use super::models::genrou::MachineInput;
 use super::models::{gencls, genrou, gensal, ieeeg1, ieeeg2, ieeet1, ieeex1, sexs, tgov1};
@@ -25,10 +26,15 @@ pub type ControllerCtor = fn(
 pub type ElectricalCtor =
     fn(&[f64], &ConverterLinks, BusLookup<'_>, Placement) -> Result<Box<dyn Device>, ParamError>;
 
-/// Builds a plant control (REPCA1) from its DYR values, its electrical control and a bus
-/// lookup for a remote regulated bus.
-pub type PlantCtor =
-    fn(&[f64], &ElectricalLinks, BusLookup<'_>, Placement) -> Result<Box<dyn Device>, ParamError>;
+/// Builds a plant control (REPCA1) from its DYR values, its electrical control, a bus lookup
+/// for a remote regulated bus and a branch lookup for a monitored branch.
+pub type PlantCtor = fn(
+    &[f64],
+    &ElectricalLinks,
+    BusLookup<'_>,
+    BranchLookup<'_>,
+    Placement,
+) -> Result<Box<dyn Device>, ParamError>;
 
 /// What a model is attached to.
 #[derive(Clone, Copy)]
@@ -386,12 +392,13 @@ pub const MODELS: &[Model] = &[
         "REPCA1",
         7,
         27,
-        Constructor::Plant(|c, e, lookup, p| {
+        Constructor::Plant(|c, e, buses, branches, p| {
             use super::models::repca1::{Params, Repca1};
             Ok(Box::new(Repca1::new(
                 Params::from_values(c)?,
                 e,
-                lookup,
+                buses,
+                branches,
                 p,
             )?))
         }),

@@ -10,8 +10,9 @@
 //! P ─▶ 1/(1+sTp) ─Pf─▶ Plant_pref − Pf + droop ─▶ [femin, femax] ─▶ Kpg + Kig/s [Pmin, Pmax]
 //!   ─▶ 1/(1+sTg) ─▶ Pref   (FFLAG 1; FFLAG 0 leaves Pref at its initial value)
 //! ```
-//! P, Q and I are the plant's own output (ICONs BRCH_FROM = BRCH_TO = 0); `Vreg` is the
-//! regulated bus (ICON IREG, 0 = the terminal). The integrator of the Q PI is frozen while
+//! P, Q and I are the plant's own output (ICONs BRCH_FROM = BRCH_TO = 0) or the flow of the
+//! monitored branch at its BRCH_FROM end; `Vreg` is the regulated bus (ICON IREG, 0 = the
+//! terminal). The integrator of the Q PI is frozen while
 //! `Vreg < Vfrz`.
 
 use super::blocks::dual::{dual_jacobian, sclamp};
@@ -19,8 +20,8 @@ use super::blocks::widen;
 use super::genrou::Scalar;
 use super::reeca1::{deadband, flag, num, time};
 use crate::dynamics::device::{
-    bus_vi, bus_vr, BusLookup, Device, ElectricalLinks, InitError, InitVars, LocalLimit,
-    ParamError, Placement, Ports, Var,
+    bus_vi, bus_vr, BranchLookup, BusLookup, Device, ElectricalLinks, InitError, InitVars,
+    LocalLimit, MonitoredBranch, ParamError, Placement, Ports, Var,
 };
 
 /// Number of DYR values (7 ICONs, 27 CONs).
@@ -38,6 +39,8 @@ pub struct Params {
     pub brch_from: i64,
     /// ICON `BRCH_TO`: to bus of the monitored branch.
     pub brch_to: i64,
+    /// ICON `CKT`: circuit of the monitored branch (NaN when not a number: the only one).
+    pub ckt: f64,
     /// ICON `VCFLAG`: 1 = line drop compensation `|V − (Rc + jXc)·I|`, 0 = droop `V + Kc·Q`.
     pub vcflag: bool,
     /// ICON `REFFLAG`: 1 = voltage control, 0 = reactive power control.
@@ -102,7 +105,7 @@ pub struct Params {
 
 impl Params {
     /// Parses and validates the 7 ICONs (`IREG BRCH_FROM BRCH_TO CKT VCFLAG REFFLAG FFLAG`)
-    /// and 27 CONs. A monitored branch (BRCH_FROM, BRCH_TO ≠ 0) is not supported.
+    /// and 27 CONs.
     pub fn from_values(v: &[f64]) -> Result<Params, ParamError> {
         if v.len() != N_VALUES {
             return Err(ParamError {
@@ -125,6 +128,7 @@ impl Params {
             ireg: int("IREG", v[0])?,
             brch_from: int("BRCH_FROM", v[1])?,
             brch_to: int("BRCH_TO", v[2])?,
+            ckt: v[3],
             vcflag: flag("VCFLAG", v[4])?,
             refflag: flag("REFFLAG", v[5])?,
             fflag: flag("FFLAG", v[6])?,
@@ -156,11 +160,11 @@ impl Params {
             ddn: num("DDN", c[25])?,
             dup: num("DUP", c[26])?,
         };
-        if p.brch_from != 0 || p.brch_to != 0 {
+        if (p.brch_from == 0) != (p.brch_to == 0) {
             return Err(ParamError {
                 field: "BRCH_FROM",
                 message: format!(
-                    "monitoring branch {}–{} is not supported: 0 0 (the plant's own output) is",
+                    "BRCH_FROM {} and BRCH_TO {}: give both (a monitored branch) or neither (the plant's own output)",
                     p.brch_from, p.brch_to
                 ),
             });
@@ -221,7 +225,9 @@ pub struct Repca1 {
     p: Params,
     links: ElectricalLinks,
     reg_bus: usize,
-    remote: bool,
+    /// Buses whose voltages are inputs (after the states), each once.
+    buses: Vec<usize>,
+    branch: Option<MonitoredBranch>,
     ports: Ports,
     place: Placement,
     limits: Vec<LocalLimit>,
@@ -241,6 +247,7 @@ impl Repca1 {
         p: Params,
         links: &ElectricalLinks,
         lookup: BusLookup<'_>,
+        branches: BranchLookup<'_>,
         place: Placement,
     ) -> Result<Self, ParamError> {
         let conv = &links.converter;
@@ -252,21 +259,40 @@ impl Repca1 {
                 message: format!("no bus {} in the case", p.ireg),
             })?
         };
-        let remote = reg_bus != conv.bus;
+        let branch = if p.brch_from != 0 {
+            Some(
+                branches(p.brch_from, p.brch_to, p.ckt).map_err(|message| ParamError {
+                    field: "BRCH_FROM",
+                    message,
+                })?,
+            )
+        } else {
+            None
+        };
+        let mut buses = vec![reg_bus];
+        let wanted = match &branch {
+            Some(b) => vec![b.end, b.other],
+            None => vec![conv.bus],
+        };
+        for b in wanted {
+            if !buses.contains(&b) {
+                buses.push(b);
+            }
+        }
         let own = (0..N_STATES).map(|i| Var::X(place.x0 + i));
         let mut inputs: Vec<Var> = own.clone().collect();
-        inputs.extend([bus_vr(reg_bus), bus_vi(reg_bus)]);
-        if remote {
-            inputs.extend([bus_vr(conv.bus), bus_vi(conv.bus)]);
+        inputs.extend(buses.iter().flat_map(|&b| [bus_vr(b), bus_vi(b)]));
+        if branch.is_none() {
+            inputs.extend([conv.pe, conv.qe]);
         }
-        inputs.extend([conv.pe, conv.qe]);
         let outputs: Vec<Var> = own.chain([links.pref, links.qext]).collect();
         let limits = limits_of(&p);
         Ok(Repca1 {
             p,
             links: links.clone(),
             reg_bus,
-            remote,
+            buses,
+            branch,
             ports: Ports { inputs, outputs },
             place,
             limits,
@@ -301,30 +327,65 @@ impl Repca1 {
         (vi * ur - vr * ui) / (v2 * (T_FREQ * self.wb)) + self.frame_speed
     }
 
+    /// Voltage of input bus `b` (real, imaginary).
+    fn v_of<T: Scalar>(&self, z: &[T], b: usize) -> (T, T) {
+        let k = self.buses.iter().position(|&x| x == b).unwrap_or(0);
+        (z[N_STATES + 2 * k], z[N_STATES + 2 * k + 1])
+    }
+
+    /// The measured `(P, Q, Ir, Ii)`, pu on MBASE: the plant's own output (current
+    /// `conj(S/Vt)`) or the monitored branch's flow at its measuring end.
+    fn measure<T: Scalar>(&self, z: &[T]) -> [T; 4] {
+        match &self.branch {
+            None => {
+                let k = N_STATES + 2 * self.buses.len();
+                let (pe, qe) = (z[k], z[k + 1]);
+                let (vtr, vti) = self.v_of(z, self.links.converter.bus);
+                let vt2 = vtr * vtr + vti * vti;
+                [
+                    pe,
+                    qe,
+                    (pe * vtr + qe * vti) / vt2,
+                    (pe * vti - qe * vtr) / vt2,
+                ]
+            }
+            Some(b) => {
+                let (er, ei) = self.v_of(z, b.end);
+                let (or, oi) = self.v_of(z, b.other);
+                let (ys, yo) = (b.y_self, b.y_other);
+                let ir = er * ys.re - ei * ys.im + or * yo.re - oi * yo.im;
+                let ii = er * ys.im + ei * ys.re + or * yo.im + oi * yo.re;
+                let k = b.sbase / self.links.converter.mbase;
+                let pm = (er * ir + ei * ii) * k;
+                let qm = (ei * ir - er * ii) * k;
+                [pm, qm, ir * k, ii * k]
+            }
+        }
+    }
+
+    /// The compensated voltage `Vc` at regulated voltage `(vr, vi)` and measurement `m`.
+    fn compensated<T: Scalar>(&self, vr: T, vi: T, m: &[T; 4]) -> T {
+        let p = &self.p;
+        if p.vcflag {
+            // Vc = |Vreg − (Rc + jXc)·I|.
+            let cr = vr - (m[2] * p.rc - m[3] * p.xc);
+            let ci = vi - (m[2] * p.xc + m[3] * p.rc);
+            (cr * cr + ci * ci).sqrt()
+        } else {
+            (vr * vr + vi * vi).sqrt() + m[1] * p.kc
+        }
+    }
+
     /// Writes the residual; returns `(Pref_out, Qext_out, measured frequency)`.
     fn residual<T: Scalar>(&self, z: &[T], out: &mut [T]) -> (T, T, T) {
         let p = &self.p;
         let s = |k: usize| z[k];
         let n = N_STATES;
         let (vr, vi) = (z[n], z[n + 1]);
-        let (vtr, vti, k) = if self.remote {
-            (z[n + 2], z[n + 3], n + 4)
-        } else {
-            (vr, vi, n + 2)
-        };
-        let (pe, qe) = (z[k], z[k + 1]);
+        let m = self.measure(z);
+        let (pe, qe) = (m[0], m[1]);
         let vreg = (vr * vr + vi * vi).sqrt();
-        let vc = if p.vcflag {
-            // I = conj(S/Vt) (injection); Vc = |Vreg − (Rc + jXc)·I|.
-            let vt2 = vtr * vtr + vti * vti;
-            let ir = (pe * vtr + qe * vti) / vt2;
-            let ii = (pe * vti - qe * vtr) / vt2;
-            let cr = vr - (ir * p.rc - ii * p.xc);
-            let ci = vi - (ir * p.xc + ii * p.rc);
-            (cr * cr + ci * ci).sqrt()
-        } else {
-            vreg + qe * p.kc
-        };
+        let vc = self.compensated(vr, vi, &m);
         let lag = |u: T, x: usize, t: f64| if t > 0.0 { (u - s(x)) / t } else { T::c(0.0) };
         let out_of = |u: T, x: usize, t: f64| if t > 0.0 { s(x) } else { u };
         out[state::VF] = lag(vc, state::VF, p.tfltr);
@@ -428,10 +489,9 @@ impl Device for Repca1 {
     /// and `[Pmin, Pmax]` are widened (with a note) to contain them.
     fn init(&mut self, vars: &mut InitVars<'_>) -> Result<(), InitError> {
         let z0: Vec<f64> = self.ports.inputs.iter().map(|v| vars.get(*v)).collect();
-        let n = N_STATES;
-        let (vr, vi) = (z0[n], z0[n + 1]);
-        let k = if self.remote { n + 4 } else { n + 2 };
-        let (pe, qe) = (z0[k], z0[k + 1]);
+        let (vr, vi) = (z0[N_STATES], z0[N_STATES + 1]);
+        let m = self.measure(&z0);
+        let (pe, qe) = (m[0], m[1]);
         self.pref0 = vars.get(self.links.pref);
         self.qext0 = vars.get(self.links.qext);
         let who = format!("REPCA1 at bus {}", self.links.converter.bus_number);
@@ -441,7 +501,6 @@ impl Device for Repca1 {
             (q.pmin, q.pmax) = widen(notes, &who, ("PMIN", "PMAX"), self.pref0, (q.pmin, q.pmax));
         }
         self.limits = limits_of(q);
-        let p = self.p.clone();
         let x0 = self.place.x0;
         let set = |vars: &mut InitVars<'_>, s: usize, v: f64| vars.set(Var::X(x0 + s), v);
         set(vars, state::QF, qe);
@@ -454,30 +513,7 @@ impl Device for Repca1 {
         set(vars, state::UI, vi);
         self.qref = qe;
         self.plant_pref = pe;
-        // Vc at the point: evaluate with the filter state unset, then store it.
-        let mut z: Vec<f64> = self.ports.inputs.iter().map(|v| vars.get(*v)).collect();
-        let mut out = vec![0.0; self.ports.outputs.len()];
-        z[state::VF] = 0.0;
-        self.residual(&z, &mut out);
-        let vc = if p.tfltr > 0.0 {
-            out[state::VF] * p.tfltr
-        } else {
-            let (vtr, vti) = if self.remote {
-                (z0[n + 2], z0[n + 3])
-            } else {
-                (vr, vi)
-            };
-            if p.vcflag {
-                let vt2 = vtr * vtr + vti * vti;
-                let ir = (pe * vtr + qe * vti) / vt2;
-                let ii = (pe * vti - qe * vtr) / vt2;
-                let cr = vr - (ir * p.rc - ii * p.xc);
-                let ci = vi - (ir * p.xc + ii * p.rc);
-                cr.hypot(ci)
-            } else {
-                vr.hypot(vi) + p.kc * qe
-            }
-        };
+        let vc = self.compensated(vr, vi, &m);
         set(vars, state::VF, vc);
         self.vref = vc;
         Ok(())
@@ -519,10 +555,12 @@ mod tests {
 
     fn device(v: &[f64]) -> Repca1 {
         let lookup = |_: i64| None;
+        let branches = |_: i64, _: i64, _: f64| Err("no branches".to_string());
         Repca1::new(
             Params::from_values(v).unwrap(),
             &links(),
             &lookup,
+            &branches,
             Placement { x0: 0, y0: 8 },
         )
         .unwrap()
