@@ -23,8 +23,8 @@ fn case() -> Case {
     read_raw(&dir().join("ThreeBusRenewable.raw")).unwrap()
 }
 
-/// The RENA converter with REECA1 (WECC example data: QFLAG 1, VFLAG 1, Q priority, dip at
-/// 0.9/1.1 pu, Kqv 2) and REPCA1 (voltage control, frequency droop 20 on).
+/// The RENA converter with REECA1 (test data of typical WECC magnitudes: QFLAG 1, VFLAG 1,
+/// Q priority, dip at 0.9/1.1 pu, Kqv 2) and REPCA1 (voltage control, frequency droop 20 on).
 const REECA1_DYR: &str = "
     102 'GENCLS' 1     0.0000       0.0000      /
     103 'REGCA1' 1  0  0.02 10.0 0.9 0.4 1.22 1.2 0.9 0.5 -1.3 0.2 0.0 100.0 -100.0 0.0 /

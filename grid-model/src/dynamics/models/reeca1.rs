@@ -695,7 +695,7 @@ pub(crate) mod tests {
     use super::*;
     use crate::dynamics::models::jacobian_check::fd_gap;
 
-    /// WECC example REECA1 data (docs/models/reeca1.md), flags set per test.
+    /// Test data of typical WECC magnitudes (Vdip 0.9, Imax 1.1, Kqv 2), flags set per test.
     pub(crate) const TYPICAL: [f64; N_VALUES] = [
         0.0, 0.0, 1.0, 1.0, 0.0, 0.0, // BUSR PFFLAG VFLAG QFLAG PFLAG PQFLAG
         0.9, 1.1, 0.02, -0.05, 0.05, 2.0, 1.05, -1.05, 0.0, 0.0, 0.0, 0.0, 0.05, // Vdip..Tp
