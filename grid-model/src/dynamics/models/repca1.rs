@@ -657,6 +657,19 @@ mod tests {
             y: &mut y,
         })
         .unwrap();
+        // VCFLAG 0: Vref = V + Kc·Q (reactive droop).
+        assert!((dev.vref() - (1.015 + 0.1 * 0.1)).abs() < 1e-12);
+        // VCFLAG 1: Vref = |V − (Rc + jXc)·I|, I = conj(S/V).
+        let mut comp = device(&flags(1.0, 1.0, 0.0));
+        comp.init(&mut InitVars {
+            x: &mut [0.0; N_STATES],
+            y: &mut y0(),
+        })
+        .unwrap();
+        let v = num_complex::Complex64::from_polar(1.015, 0.02);
+        let i = (num_complex::Complex64::new(0.4, 0.1) / v).conj();
+        let want = (v - num_complex::Complex64::new(0.01, 0.05) * i).norm();
+        assert!((comp.vref() - want).abs() < 1e-12, "{} {want}", comp.vref());
         // Filtered voltage 0.03 below Vref: e = 0.03 − 0.01 = 0.02; dxq/dt = Ki·e.
         x[state::VF] = dev.vref() - 0.03;
         let mut out = vec![0.0; N_STATES + 2];
