@@ -148,6 +148,18 @@ pub(crate) fn flag(field: &'static str, v: f64) -> Result<bool, ParamError> {
     }
 }
 
+/// A bus-number ICON: an integer ≥ 0.
+pub(crate) fn bus_icon(field: &'static str, v: f64) -> Result<i64, ParamError> {
+    if v.is_finite() && v >= 0.0 && v.fract() == 0.0 {
+        Ok(v as i64)
+    } else {
+        Err(ParamError {
+            field,
+            message: format!("must be a bus number >= 0, got {v}"),
+        })
+    }
+}
+
 pub(crate) fn time(field: &'static str, v: f64) -> Result<f64, ParamError> {
     super::blocks::non_negative(field, v)
 }
@@ -179,7 +191,7 @@ impl Params {
         };
         let p = Params {
             model: "REECA1",
-            busr: v[0] as i64,
+            busr: bus_icon("BUSR", v[0])?,
             pfflag: flag("PFFLAG", v[1])?,
             vflag: flag("VFLAG", v[2])?,
             qflag: flag("QFLAG", v[3])?,
@@ -223,18 +235,7 @@ impl Params {
                 ["VP1", "IP1", "VP2", "IP2", "VP3", "IP3", "VP4", "IP4"],
             )?),
         };
-        p.checked()
-    }
-
-    /// Checks shared by REECA1 and REECB1 (ICON range; the rest is checked at init).
-    pub(crate) fn checked(self) -> Result<Params, ParamError> {
-        if self.busr < 0 {
-            return Err(ParamError {
-                field: "BUSR",
-                message: format!("must be a bus number >= 0, got {}", self.busr),
-            });
-        }
-        Ok(self)
+        Ok(p)
     }
 }
 
@@ -259,7 +260,7 @@ pub const N_STATES: usize = 6;
 const STATES: [&str; N_STATES] = ["vtf", "pef", "xq", "xv", "iqf", "pord"];
 const ALGEBS: [&str; 2] = ["pref", "qext"];
 const N_OWN: usize = N_STATES + 2;
-/// Lowest voltage used as a divisor (PSS/E's 0.01 pu).
+/// Lowest voltage used as a divisor (ANDES' 0.01 pu).
 const V_DIV: f64 = 0.01;
 
 /// `u` through a deadband `[d1, d2]`: zero inside, `u − d` outside (no jump).

@@ -4,7 +4,7 @@
 //! `Vref1`: this file reads the PSS/E layout into the shared core [`super::reeca1::Reec`].
 //! docs/models/reecb1.md.
 
-use super::reeca1::{flag, num, time, Params};
+use super::reeca1::{bus_icon, flag, num, time, Params};
 use crate::dynamics::device::ParamError;
 
 /// Number of DYR values (5 ICONs, 25 CONs).
@@ -21,9 +21,9 @@ pub fn params_from_values(v: &[f64]) -> Result<Params, ParamError> {
         });
     }
     let c = &v[5..];
-    Params {
+    Ok(Params {
         model: "REECB1",
-        busr: v[0] as i64,
+        busr: bus_icon("BUSR", v[0])?,
         pfflag: flag("PFFLAG", v[1])?,
         vflag: flag("VFLAG", v[2])?,
         qflag: flag("QFLAG", v[3])?,
@@ -60,8 +60,7 @@ pub fn params_from_values(v: &[f64]) -> Result<Params, ParamError> {
         tpord: time("TPORD", c[24])?,
         vdl1: None,
         vdl2: None,
-    }
-    .checked()
+    })
 }
 
 #[cfg(test)]
@@ -90,6 +89,9 @@ mod tests {
         assert!(p.vflag && !p.qflag && !p.pfflag && !p.pqflag);
         assert_eq!((p.kvp, p.kvi, p.imax, p.tpord), (10.0, 60.0, 1.11, 0.02));
         assert!(p.vdl1.is_none() && p.vdl2.is_none());
+        let mut bad = RENA;
+        bad[0] = 1.5;
+        assert_eq!(params_from_values(&bad).unwrap_err().field, "BUSR");
         let mut bad = RENA;
         bad[4] = 2.0;
         assert_eq!(params_from_values(&bad).unwrap_err().field, "PQFLAG");

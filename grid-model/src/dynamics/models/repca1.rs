@@ -18,7 +18,7 @@
 use super::blocks::dual::{dual_jacobian, sclamp};
 use super::blocks::widen;
 use super::genrou::Scalar;
-use super::reeca1::{deadband, flag, num, time};
+use super::reeca1::{bus_icon, deadband, flag, num, time};
 use crate::dynamics::device::{
     bus_vi, bus_vr, BranchLookup, BusLookup, Device, ElectricalLinks, InitError, InitVars,
     LocalLimit, MonitoredBranch, ParamError, Placement, Ports, Var,
@@ -113,21 +113,11 @@ impl Params {
                 message: format!("expected {N_VALUES} values, got {}", v.len()),
             });
         }
-        let int = |field: &'static str, x: f64| -> Result<i64, ParamError> {
-            if x.is_finite() && x >= 0.0 && x.fract() == 0.0 {
-                Ok(x as i64)
-            } else {
-                Err(ParamError {
-                    field,
-                    message: format!("must be a bus number >= 0, got {x}"),
-                })
-            }
-        };
         let c = &v[7..];
         let p = Params {
-            ireg: int("IREG", v[0])?,
-            brch_from: int("BRCH_FROM", v[1])?,
-            brch_to: int("BRCH_TO", v[2])?,
+            ireg: bus_icon("IREG", v[0])?,
+            brch_from: bus_icon("BRCH_FROM", v[1])?,
+            brch_to: bus_icon("BRCH_TO", v[2])?,
             ckt: v[3],
             vcflag: flag("VCFLAG", v[4])?,
             refflag: flag("REFFLAG", v[5])?,
