@@ -90,7 +90,7 @@ struct Builder<'a> {
     /// Per generator: its electrical control (REECA1/REECB1), if any.
     electrical_of_gen: Vec<Option<usize>>,
     dependents: Vec<Vec<usize>>,
-    /// Per generator: has an exciter, a governor, a stabilizer.
+    /// Per generator: has an exciter, a governor (or plant control), a stabilizer.
     attached: Vec<[bool; 3]>,
     /// Per generator: a controller reads the machine's outputs.
     needs_outputs: Vec<bool>,
