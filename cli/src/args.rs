@@ -86,6 +86,10 @@ pub struct SimulateArgs {
     /// Write every DT seconds (a multiple of the step; event instants always written).
     #[arg(long)]
     pub out_dt: Option<f64>,
+    /// Format and write `--out` files on the simulation thread instead of a writer thread
+    /// of their own (same files; for measuring the writers' cost).
+    #[arg(long)]
+    pub out_inline: bool,
     /// Plot of rotor speeds and bus voltages (`.svg` or `.png`).
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -380,7 +384,8 @@ pub struct SweepArgs {
     /// Time of the branch trips, s.
     #[arg(long, default_value_t = 1.0)]
     pub t_trip: f64,
-    /// Results file (JSON Lines, one contingency a line).
+    /// Results file: JSON Lines, one contingency a line; or, ending in `.parquet`, Parquet
+    /// written at the end (the JSON Lines go to `<out>.jsonl` beside it, for --resume).
     #[arg(long)]
     pub out: PathBuf,
     /// Continue the results file: skip the contingencies it already holds.

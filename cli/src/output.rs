@@ -1,12 +1,12 @@
 //! Trajectory files: CSV or Parquet by extension, both streamed as the run advances.
 
 use std::fs::File;
-use std::io::{self, BufWriter};
-use std::path::Path;
+use std::io::{self, Read, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::Context;
-use grid_model::dynamics::output::{CsvSink, Sink};
+use grid_model::dynamics::output::{CsvSink, Sink, Threaded};
 use parquet::basic::{Compression, Encoding, Repetition, Type as Physical, ZstdLevel};
 use parquet::data_type::DoubleType;
 use parquet::file::metadata::KeyValue;
@@ -14,32 +14,83 @@ use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersi
 use parquet::file::writer::SerializedFileWriter;
 use parquet::schema::types::Type;
 
-/// Bytes of rows a Parquet writer buffers before it writes a row group.
-const ROW_GROUP_BYTES: usize = 64 << 20;
+/// Bytes of rows a Parquet writer keeps in memory; further rows go to a spill file beside
+/// the output until the file is closed.
+const MEMORY_BYTES: usize = 16 << 20;
+/// Bytes of rows gathered before they are stored column by column (one tile).
+const TILE_BYTES: usize = 1 << 20;
+/// Bytes of column values gathered for the column writers at a time when closing.
+const BLOCK_BYTES: usize = 4 << 20;
 
 /// Opens a trajectory file: `.parquet` (or `.pq`) for Parquet with `metadata` as file
-/// key-value metadata, anything else CSV.
-pub fn open_sink(path: &Path, metadata: &[(String, String)]) -> anyhow::Result<Box<dyn Sink>> {
+/// key-value metadata, anything else CSV. With `threaded`, the file is written on its own
+/// thread ([`Threaded`]).
+pub fn open_sink(
+    path: &Path,
+    metadata: &[(String, String)],
+    threaded: bool,
+) -> anyhow::Result<Box<dyn Sink>> {
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
-    Ok(match ext.as_deref() {
-        Some("parquet" | "pq") => Box::new(ParquetSink::new(file, metadata.to_vec())),
-        _ => Box::new(CsvSink::new(BufWriter::with_capacity(1 << 20, file))),
+    let sink: Box<dyn Sink + Send> = match ext.as_deref() {
+        Some("parquet" | "pq") => {
+            let mut spill = path.as_os_str().to_owned();
+            spill.push(format!(".spill-{}", std::process::id()));
+            Box::new(ParquetSink::new(file, metadata.to_vec()).spill_to(spill.into()))
+        }
+        _ => Box::new(CsvSink::new(file)),
+    };
+    Ok(if threaded {
+        Box::new(Threaded::new(sink).context("cannot start the writer thread")?)
+    } else {
+        sink
     })
 }
 
 /// A Parquet writer of trajectory rows: one `DOUBLE` column per channel after `t`, zstd,
-/// rows buffered column-wise and written as a row group every [`ROW_GROUP_BYTES`].
+/// `BYTE_STREAM_SPLIT`, one row group. Rows are gathered in tiles of about [`TILE_BYTES`],
+/// each stored column by column; past [`MEMORY_BYTES`] of tiles, further tiles go to a
+/// spill file (removed on close), so memory stays bounded however long or wide the run.
+/// Closing writes every column from the tiles, [`BLOCK_BYTES`] of values at a time.
 pub struct ParquetSink<W: io::Write + Send> {
     out: Option<W>,
-    writer: Option<SerializedFileWriter<W>>,
     metadata: Vec<(String, String)>,
-    /// Column-major buffer: `cols[c][r]`, column 0 is `t`.
-    cols: Vec<Vec<f64>>,
-    group_rows: usize,
+    schema: Option<Arc<Type>>,
+    /// Columns, `t` included.
+    width: usize,
+    /// Rows per tile.
+    tile_rows: usize,
+    /// The tile being gathered, row-major: `cur[r * width + c]`, column 0 is `t`.
+    cur: Vec<f64>,
+    /// Finished tiles, in order.
+    tiles: Vec<Tile>,
+    /// Bytes of tiles held in memory.
+    held: usize,
+    spill_path: Option<PathBuf>,
+    spill: Option<File>,
+    spill_len: u64,
+    /// Scratch for transposing a tile (column-major) and reading one back.
+    scratch: Vec<f64>,
+    bytes: Vec<u8>,
+    memory_bytes: usize,
+    tile_bytes: usize,
+}
+
+/// Rows stored column-major: column `c` is `[c * rows, (c + 1) * rows)`.
+enum Tile {
+    Memory { rows: usize, values: Vec<f64> },
+    Spilled { rows: usize, offset: u64 },
+}
+
+impl Tile {
+    fn rows(&self) -> usize {
+        match *self {
+            Tile::Memory { rows, .. } | Tile::Spilled { rows, .. } => rows,
+        }
+    }
 }
 
 fn pq(e: parquet::errors::ParquetError) -> io::Error {
@@ -47,57 +98,97 @@ fn pq(e: parquet::errors::ParquetError) -> io::Error {
 }
 
 impl<W: io::Write + Send> ParquetSink<W> {
-    /// A writer into `out` with file key-value `metadata`.
+    /// A writer into `out` with file key-value `metadata`; without [`Self::spill_to`] it
+    /// holds every row in memory until it closes.
     pub fn new(out: W, metadata: Vec<(String, String)>) -> Self {
         ParquetSink {
             out: Some(out),
-            writer: None,
             metadata,
-            cols: Vec::new(),
-            group_rows: 1,
+            schema: None,
+            width: 1,
+            tile_rows: 1,
+            cur: Vec::new(),
+            tiles: Vec::new(),
+            held: 0,
+            spill_path: None,
+            spill: None,
+            spill_len: 0,
+            scratch: Vec::new(),
+            bytes: Vec::new(),
+            memory_bytes: MEMORY_BYTES,
+            tile_bytes: TILE_BYTES,
         }
     }
 
-    fn flush_group(&mut self) -> io::Result<()> {
-        let Some(w) = self.writer.as_mut() else {
-            return Ok(());
-        };
-        if self.cols.first().is_none_or(|c| c.is_empty()) {
+    /// Other budgets than [`MEMORY_BYTES`] and [`TILE_BYTES`] (before [`Sink::begin`]; the
+    /// tests' small budgets).
+    #[cfg(test)]
+    pub fn with_budget(mut self, memory_bytes: usize, tile_bytes: usize) -> Self {
+        self.memory_bytes = memory_bytes;
+        self.tile_bytes = tile_bytes;
+        self
+    }
+
+    /// Tiles beyond the memory budget go to a file at `path` (created when first needed,
+    /// removed on close or drop).
+    pub fn spill_to(mut self, path: PathBuf) -> Self {
+        self.spill_path = Some(path);
+        self
+    }
+
+    /// Stores the gathered rows as a tile: in memory while under budget, else spilled.
+    fn end_tile(&mut self) -> io::Result<()> {
+        let (w, n) = (self.width, self.cur.len() / self.width);
+        if n == 0 {
             return Ok(());
         }
-        let mut rg = w.next_row_group().map_err(pq)?;
-        let mut c = 0;
-        while let Some(mut col) = rg.next_column().map_err(pq)? {
-            col.typed::<DoubleType>()
-                .write_batch(&self.cols[c], None, None)
-                .map_err(pq)?;
-            col.close().map_err(pq)?;
-            self.cols[c].clear();
-            c += 1;
+        self.scratch.resize(n * w, 0.0);
+        for (r, row) in self.cur.chunks_exact(w).enumerate() {
+            for (c, &v) in row.iter().enumerate() {
+                self.scratch[c * n + r] = v;
+            }
         }
-        rg.close().map_err(pq)?;
+        self.cur.clear();
+        let size = 8 * n * w;
+        match &self.spill_path {
+            Some(path) if self.held + size > self.memory_bytes => {
+                if self.spill.is_none() {
+                    let f = File::options()
+                        .read(true)
+                        .write(true)
+                        .create_new(true)
+                        .open(path)?;
+                    self.spill = Some(f);
+                }
+                self.bytes.clear();
+                for v in &self.scratch {
+                    self.bytes.extend_from_slice(&v.to_le_bytes());
+                }
+                let f = self.spill.as_mut().expect("opened above");
+                f.seek(SeekFrom::Start(self.spill_len))?;
+                f.write_all(&self.bytes)?;
+                self.tiles.push(Tile::Spilled {
+                    rows: n,
+                    offset: self.spill_len,
+                });
+                self.spill_len += size as u64;
+            }
+            _ => {
+                self.held += size;
+                self.tiles.push(Tile::Memory {
+                    rows: n,
+                    values: self.scratch.clone(),
+                });
+            }
+        }
         Ok(())
     }
-}
 
-impl<W: io::Write + Send> Sink for ParquetSink<W> {
-    fn begin(&mut self, names: &[String]) -> io::Result<()> {
-        let out = self
-            .out
-            .take()
-            .ok_or_else(|| io::Error::other("Parquet writer started twice"))?;
-        let mut fields = Vec::with_capacity(names.len() + 1);
-        for n in std::iter::once("t").chain(names.iter().map(String::as_str)) {
-            let f = Type::primitive_type_builder(n, Physical::DOUBLE)
-                .with_repetition(Repetition::REQUIRED)
-                .build()
-                .map_err(pq)?;
-            fields.push(Arc::new(f));
-        }
-        let schema = Type::group_type_builder("trajectory")
-            .with_fields(fields)
-            .build()
-            .map_err(pq)?;
+    /// Writes the file: one row group of every tile, then the footer.
+    fn write_file(&mut self) -> io::Result<()> {
+        let (Some(out), Some(schema)) = (self.out.take(), self.schema.take()) else {
+            return Err(io::Error::other("Parquet writer closed before it began"));
+        };
         let kv = self
             .metadata
             .iter()
@@ -114,34 +205,116 @@ impl<W: io::Write + Send> Sink for ParquetSink<W> {
             .set_created_by(format!("gridswitch {}", env!("CARGO_PKG_VERSION")))
             .set_key_value_metadata(Some(kv))
             .build();
-        let writer =
-            SerializedFileWriter::new(out, Arc::new(schema), Arc::new(props)).map_err(pq)?;
-        self.writer = Some(writer);
-        let n = names.len() + 1;
-        self.group_rows = (ROW_GROUP_BYTES / (8 * n)).clamp(64, 1 << 20);
-        self.cols = (0..n)
-            .map(|_| Vec::with_capacity(self.group_rows))
-            .collect();
+        let mut writer = SerializedFileWriter::new(out, schema, Arc::new(props)).map_err(pq)?;
+        let total: usize = self.tiles.iter().map(Tile::rows).sum();
+        if total > 0 {
+            let group = (BLOCK_BYTES / (8 * total)).clamp(1, self.width);
+            let mut block = vec![0.0; group * total];
+            let mut rg = writer.next_row_group().map_err(pq)?;
+            let mut c = 0;
+            while let Some(mut col) = rg.next_column().map_err(pq)? {
+                let j = c % group;
+                if j == 0 {
+                    let g = group.min(self.width - c);
+                    self.gather(c, g, total, &mut block)?;
+                }
+                col.typed::<DoubleType>()
+                    .write_batch(&block[j * total..(j + 1) * total], None, None)
+                    .map_err(pq)?;
+                col.close().map_err(pq)?;
+                c += 1;
+            }
+            rg.close().map_err(pq)?;
+        }
+        writer.close().map_err(pq)?;
+        Ok(())
+    }
+
+    /// Fills `block[j * total + r]` with row `r` of column `c0 + j`, `j < g`.
+    fn gather(&mut self, c0: usize, g: usize, total: usize, block: &mut [f64]) -> io::Result<()> {
+        let mut r0 = 0;
+        for tile in &self.tiles {
+            let n = tile.rows();
+            match tile {
+                Tile::Memory { values, .. } => {
+                    for j in 0..g {
+                        let src = &values[(c0 + j) * n..(c0 + j + 1) * n];
+                        block[j * total + r0..j * total + r0 + n].copy_from_slice(src);
+                    }
+                }
+                Tile::Spilled { offset, .. } => {
+                    let f = self.spill.as_mut().expect("a spilled tile has a file");
+                    f.seek(SeekFrom::Start(offset + (8 * c0 * n) as u64))?;
+                    self.bytes.resize(8 * g * n, 0);
+                    f.read_exact(&mut self.bytes)?;
+                    for j in 0..g {
+                        let dst = &mut block[j * total + r0..j * total + r0 + n];
+                        let src = &self.bytes[8 * j * n..8 * (j + 1) * n];
+                        for (d, s) in dst.iter_mut().zip(src.chunks_exact(8)) {
+                            *d = f64::from_le_bytes(s.try_into().expect("8 bytes"));
+                        }
+                    }
+                }
+            }
+            r0 += n;
+        }
+        Ok(())
+    }
+
+    fn remove_spill(&mut self) {
+        if self.spill.take().is_some() {
+            if let Some(p) = &self.spill_path {
+                let _ = std::fs::remove_file(p);
+            }
+        }
+    }
+}
+
+impl<W: io::Write + Send> Drop for ParquetSink<W> {
+    fn drop(&mut self) {
+        self.remove_spill();
+    }
+}
+
+impl<W: io::Write + Send> Sink for ParquetSink<W> {
+    fn begin(&mut self, names: &[String]) -> io::Result<()> {
+        if self.schema.is_some() || self.out.is_none() {
+            return Err(io::Error::other("Parquet writer started twice"));
+        }
+        let mut fields = Vec::with_capacity(names.len() + 1);
+        for n in std::iter::once("t").chain(names.iter().map(String::as_str)) {
+            let f = Type::primitive_type_builder(n, Physical::DOUBLE)
+                .with_repetition(Repetition::REQUIRED)
+                .build()
+                .map_err(pq)?;
+            fields.push(Arc::new(f));
+        }
+        let schema = Type::group_type_builder("trajectory")
+            .with_fields(fields)
+            .build()
+            .map_err(pq)?;
+        self.schema = Some(Arc::new(schema));
+        self.width = names.len() + 1;
+        self.tile_rows = (self.tile_bytes / (8 * self.width)).max(1);
+        self.cur = Vec::with_capacity(self.tile_rows * self.width);
         Ok(())
     }
 
     fn row(&mut self, t: f64, values: &[f64]) -> io::Result<()> {
-        self.cols[0].push(t);
-        for (c, &v) in self.cols[1..].iter_mut().zip(values) {
-            c.push(v);
-        }
-        if self.cols[0].len() >= self.group_rows {
-            self.flush_group()?;
+        self.cur.push(t);
+        self.cur.extend_from_slice(&values[..self.width - 1]);
+        if self.cur.len() >= self.tile_rows * self.width {
+            self.end_tile()?;
         }
         Ok(())
     }
 
     fn finish(&mut self) -> io::Result<()> {
-        self.flush_group()?;
-        if let Some(w) = self.writer.take() {
-            w.close().map_err(pq)?;
-        }
-        Ok(())
+        self.end_tile()?;
+        let written = self.write_file();
+        self.remove_spill();
+        self.tiles.clear();
+        written
     }
 }
 
@@ -157,7 +330,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("x.parquet");
         let names = vec!["omega_30".to_string(), "V_1".to_string()];
-        let mut sink = open_sink(&path, &[("case".into(), "ieee39".into())]).unwrap();
+        let mut sink = open_sink(&path, &[("case".into(), "ieee39".into())], false).unwrap();
         sink.begin(&names).unwrap();
         let rows: Vec<(f64, [f64; 2])> = (0..5000)
             .map(|k| {
@@ -199,5 +372,61 @@ mod tests {
             n += 1;
         }
         assert_eq!(n, rows.len());
+    }
+
+    /// Reads every row of a trajectory Parquet file.
+    fn read_rows(path: &Path) -> Vec<Vec<f64>> {
+        let reader = SerializedFileReader::new(File::open(path).unwrap()).unwrap();
+        reader
+            .get_row_iter(None)
+            .unwrap()
+            .map(|rec| {
+                rec.unwrap()
+                    .get_column_iter()
+                    .map(|(_, f)| match f {
+                        Field::Double(v) => *v,
+                        other => panic!("not a double: {other:?}"),
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn spilled_tiles_read_back_bit_for_bit_and_the_spill_file_goes() {
+        let dir = std::env::temp_dir().join(format!("gs-spill-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("s.parquet");
+        let spill = dir.join("s.parquet.spill");
+        let names: Vec<String> = (0..7).map(|c| format!("V_{c}")).collect();
+        let rows: Vec<Vec<f64>> = (0..3001)
+            .map(|k| {
+                let t = k as f64 / 120.0;
+                std::iter::once(t)
+                    .chain((0..7).map(|c| (t * (c + 1) as f64).sin() / 7.0 + 1.0))
+                    .collect()
+            })
+            .collect();
+        // 64 rows a tile (4 kB), 4 tiles in memory: most tiles are spilled, and the last
+        // one is partial.
+        let mut sink = ParquetSink::new(File::create(&path).unwrap(), Vec::new())
+            .spill_to(spill.clone())
+            .with_budget(16 << 10, 4 << 10);
+        sink.begin(&names).unwrap();
+        let mut saw_spill = false;
+        for r in &rows {
+            sink.row(r[0], &r[1..]).unwrap();
+            saw_spill |= spill.exists();
+        }
+        sink.finish().unwrap();
+        assert!(saw_spill, "the budget forces a spill file");
+        assert!(!spill.exists(), "the spill file is removed on close");
+        let back = read_rows(&path);
+        assert_eq!(back.len(), rows.len());
+        for (a, b) in back.iter().zip(&rows) {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(a), bits(b));
+        }
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -164,7 +164,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     let sinks = args
         .out
         .iter()
-        .map(|p| crate::output::open_sink(p, &metadata))
+        .map(|p| crate::output::open_sink(p, &metadata, !args.out_inline))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut plot_rows = Decimated::new(&["omega_", "V_"], 2000);
     let mut streams = Vec::new();

@@ -1,15 +1,20 @@
 //! Streamed CSV: header `t,<names>`, one line per row, numbers in their shortest
-//! round-trip form (`ryu`), so reading a file back gives the written values exactly.
+//! round-trip form (`zmij`, the same digits as `ryu`), so reading a file back gives the
+//! written values exactly.
 
 use std::io::{self, Write};
 
 use super::Sink;
 
-/// A CSV writer of trajectory rows (buffers one line; wrap files in a `BufWriter`).
+/// Bytes a [`CsvSink`] gathers before it writes them out.
+const CHUNK: usize = 128 << 10;
+
+/// A CSV writer of trajectory rows. It formats straight into its own buffer and writes
+/// to `out` in chunks of about [`CHUNK`] bytes, so `out` needs no `BufWriter`.
 pub struct CsvSink<W: Write> {
     out: W,
-    line: Vec<u8>,
-    fmt: ryu::Buffer,
+    buf: Vec<u8>,
+    fmt: zmij::Buffer,
 }
 
 impl<W: Write> CsvSink<W> {
@@ -17,46 +22,51 @@ impl<W: Write> CsvSink<W> {
     pub fn new(out: W) -> Self {
         CsvSink {
             out,
-            line: Vec::with_capacity(1 << 16),
-            fmt: ryu::Buffer::new(),
+            buf: Vec::with_capacity(CHUNK + 4096),
+            fmt: zmij::Buffer::new(),
         }
     }
 
-    /// The underlying writer.
+    /// The underlying writer (after [`Sink::finish`], everything is in it).
     pub fn into_inner(self) -> W {
         self.out
     }
 
-    fn number(&mut self, v: f64) {
-        // ryu writes integers as `1.0`; any float parser reads them back.
-        self.line.extend_from_slice(self.fmt.format(v).as_bytes());
+    fn spill(&mut self) -> io::Result<()> {
+        if self.buf.len() >= CHUNK {
+            self.out.write_all(&self.buf)?;
+            self.buf.clear();
+        }
+        Ok(())
     }
 }
 
 impl<W: Write> Sink for CsvSink<W> {
     fn begin(&mut self, names: &[String]) -> io::Result<()> {
-        self.line.clear();
-        self.line.push(b't');
+        self.buf.push(b't');
         for n in names {
-            self.line.push(b',');
-            self.line.extend_from_slice(n.as_bytes());
+            self.buf.push(b',');
+            self.buf.extend_from_slice(n.as_bytes());
+            self.spill()?;
         }
-        self.line.push(b'\n');
-        self.out.write_all(&self.line)
+        self.buf.push(b'\n');
+        self.spill()
     }
 
     fn row(&mut self, t: f64, values: &[f64]) -> io::Result<()> {
-        self.line.clear();
-        self.number(t);
+        // Integers print as `1.0`, large exponents as `1e+16`: any float parser reads both.
+        self.buf.extend_from_slice(self.fmt.format(t).as_bytes());
         for &v in values {
-            self.line.push(b',');
-            self.number(v);
+            self.buf.push(b',');
+            self.buf.extend_from_slice(self.fmt.format(v).as_bytes());
         }
-        self.line.push(b'\n');
-        self.out.write_all(&self.line)
+        self.buf.push(b'\n');
+        self.spill()
     }
 
     fn finish(&mut self) -> io::Result<()> {
+        self.out.write_all(&self.buf)?;
+        self.buf.clear();
         self.out.flush()
     }
 }

@@ -1,9 +1,11 @@
 //! Streamed trajectory output: channels chosen by a spec ([`channels`]), rows picked by a
 //! stride that always keeps event instants ([`Streamer`]), written as they are produced to
-//! one or more [`Sink`]s (CSV here, Parquet in the CLI, a bounded in-memory copy for plots).
+//! one or more [`Sink`]s (CSV here, Parquet in the CLI, a bounded in-memory copy for plots),
+//! optionally on a writer thread ([`Threaded`]).
 
 pub mod channels;
 pub mod csv;
+pub mod threaded;
 
 use std::io;
 
@@ -11,6 +13,7 @@ use super::sim::Simulation;
 use super::trajectory::Trajectory;
 pub use channels::{parse_spec, resolve, ChannelError, ChannelSet, Sampler, DEFAULT_CHANNELS};
 pub use csv::CsvSink;
+pub use threaded::Threaded;
 
 /// A destination of trajectory rows.
 pub trait Sink {

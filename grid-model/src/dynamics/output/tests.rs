@@ -97,3 +97,69 @@ fn decimated_copies_stay_bounded() {
     assert_eq!(d.traj.t[0], 0.0);
     assert!(d.traj.t.windows(2).all(|w| w[1] > w[0]));
 }
+
+/// A sink that fails after `ok` rows.
+struct Failing {
+    ok: usize,
+    rows: Vec<f64>,
+}
+
+impl Sink for Failing {
+    fn begin(&mut self, _: &[String]) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn row(&mut self, t: f64, _: &[f64]) -> std::io::Result<()> {
+        if self.rows.len() == self.ok {
+            return Err(std::io::Error::other("disk full"));
+        }
+        self.rows.push(t);
+        Ok(())
+    }
+    fn finish(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn threaded_sinks_write_the_same_bytes_and_report_errors() {
+    let names: Vec<String> = (0..50).map(|c| format!("c{c}")).collect();
+    let rows: Vec<Vec<f64>> = (0..3000)
+        .map(|k| (0..51).map(|c| (k * 51 + c) as f64 / 7.0).collect())
+        .collect();
+    let mut direct = CsvSink::new(Vec::new());
+    direct.begin(&names).unwrap();
+    for r in &rows {
+        direct.row(r[0], &r[1..]).unwrap();
+    }
+    direct.finish().unwrap();
+    // The threaded copy writes into a file (its sink must be 'static).
+    let path = std::env::temp_dir().join(format!("gs-threaded-{}.csv", std::process::id()));
+    let file = std::fs::File::create(&path).unwrap();
+    let mut t = Threaded::new(Box::new(CsvSink::new(file))).unwrap();
+    t.begin(&names).unwrap();
+    for r in &rows {
+        t.row(r[0], &r[1..]).unwrap();
+    }
+    t.finish().unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), direct.into_inner());
+    std::fs::remove_file(&path).ok();
+    // An error of the inner sink comes back, at a later row or at finish.
+    let mut t = Threaded::new(Box::new(Failing {
+        ok: 10,
+        rows: Vec::new(),
+    }))
+    .unwrap();
+    t.begin(&names).unwrap();
+    let mut err = None;
+    for r in &rows {
+        if let Err(e) = t.row(r[0], &r[1..]) {
+            err = Some(e);
+            break;
+        }
+    }
+    let err = match err {
+        Some(e) => e,
+        None => t.finish().unwrap_err(),
+    };
+    assert_eq!(err.to_string(), "disk full");
+}
