@@ -168,3 +168,82 @@ fn unknown_buses_and_branches_are_errors() {
     );
     assert!(matches!(err("V:1000-2000"), ChannelError::Empty(_)));
 }
+
+/// Values of `spec`'s columns on `sim` now.
+fn sample_now(case: &Case, sim: &Simulation, spec: &str) -> (Vec<String>, Vec<f64>) {
+    let set = resolve(&parse_spec(spec).unwrap(), case, sim).unwrap();
+    let mut row = vec![0.0; set.names.len()];
+    let mut sampler = grid_model::dynamics::output::Sampler::new(set.clone());
+    sampler.observe(sim);
+    sampler.sample(sim, &mut row);
+    (set.names, row)
+}
+
+#[test]
+fn load_channels_give_each_loads_demand() {
+    // At the initial point every load draws its case demand (system base), under constant
+    // impedance and under a CONL split into constant current and constant power.
+    let conl = grid_model::dynamics::models::load::LoadConversion {
+        p_current: 0.5,
+        p_admittance: 0.0,
+        q_current: 0.0,
+        q_admittance: 0.5,
+        ..Default::default()
+    };
+    let dir = repo().join("cases/ieee39");
+    let case = read_raw(&dir.join("ieee39.raw")).unwrap();
+    let dyn_data = read_dyr(&dir.join("ieee39_ref.dyr"), &case).unwrap();
+    let pf = solve_ac(&case, &PfOptions::default()).unwrap();
+    for loads in [
+        grid_model::dynamics::build::LoadModel::ConstantImpedance,
+        grid_model::dynamics::build::LoadModel::Conl(conl),
+    ] {
+        let opts = DynamicOptions {
+            loads,
+            ..Default::default()
+        };
+        let built = build(&case, &dyn_data, &pf, &opts).unwrap();
+        let sim =
+            Simulation::new(built.dae, built.x0, built.y0, 0.0, SimOptions::default()).unwrap();
+        let (names, row) = sample_now(&case, &sim, "load_p,load_q");
+        let n_in = case.loads.iter().filter(|l| l.in_service).count();
+        assert_eq!(names.len(), 2 * n_in);
+        for l in case.loads.iter().filter(|l| l.in_service) {
+            let number = case.buses[l.bus].number;
+            let k = names
+                .iter()
+                .position(|n| *n == format!("load_p_{number}"))
+                .unwrap_or_else(|| panic!("load_p_{number} in {names:?}"));
+            let vm = pf.vm[l.bus];
+            assert!(
+                (row[k] - l.p_at(vm)).abs() < 1e-6,
+                "P at {number}: {} vs {}",
+                row[k],
+                l.p_at(vm)
+            );
+            assert!(
+                (row[n_in + k] - l.q_at(vm)).abs() < 1e-6,
+                "Q at {number}: {} vs {}",
+                row[n_in + k],
+                l.q_at(vm)
+            );
+        }
+    }
+    // Halving the load at bus 4 halves its column; a bus without a load is an error.
+    let (case, mut sim) = sim(&["load:4:0.1:0.5"]);
+    let before = sample_now(&case, &sim, "load_p:4").1[0];
+    sim.run_until(0.2, |_| true).unwrap();
+    let after = sample_now(&case, &sim, "load_p:4").1[0];
+    let v = |s: &Simulation| s.bus_vm(case.buses.iter().position(|b| b.number == 4).unwrap());
+    let v0 = {
+        let (c, s) = self::sim(&[]);
+        sample_now(&c, &s, "V:4").1[0]
+    };
+    let expect = 0.5 * before * (v(&sim) / v0).powi(2);
+    assert!((after - expect).abs() < 1e-9, "{after} vs {expect}");
+    let err = resolve(&parse_spec("load_q:30").unwrap(), &case, &sim).unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "channel `load_q`: no in-service load at bus 30"
+    );
+}

@@ -266,6 +266,14 @@ impl GridDae {
         self.generation += 1;
     }
 
+    /// Case load `k`: its bus index, its constant-admittance part at scale 1 (consumption
+    /// `S = |V|²·Y*`) and the device carrying its constant-current and constant-power parts,
+    /// if any. Its scale is `status().load_scale[k]`.
+    pub fn load(&self, k: usize) -> (usize, c64, Option<usize>) {
+        let (bus, y) = self.load_y[k];
+        (bus, y, self.zip_of_load[k])
+    }
+
     /// Sets load `k`'s scale (0 trips it).
     pub fn set_load_scale(&mut self, k: usize, scale: f64) {
         let (bus, y) = self.load_y[k];

@@ -17,6 +17,7 @@
 //! | `f`        | `f_<bus>`                  | bus frequency, Hz (backward difference of θ)    |
 //! | `p_branch`, `q_branch` | `p_branch_<from>_<to>_<ckt>` | flow into the branch at its from end |
 //! | `i_branch` | `i_branch_<from>_<to>_<ckt>` | current magnitude at the from end             |
+//! | `load_p`, `load_q` | `load_p_<bus>`, `load_q_<bus>` (`<bus>_<id>` when the ID is not 1) | P, Q consumed by each in-service case load (all its parts, at its current scale) |
 
 use faer::c64;
 
@@ -28,9 +29,9 @@ use crate::dynamics::sim::{Column, Simulation};
 pub const DEFAULT_CHANNELS: &str = "delta,omega,efd,pm,V";
 
 /// Every channel name [`parse_spec`] accepts.
-pub const CHANNEL_NAMES: [&str; 14] = [
+pub const CHANNEL_NAMES: [&str; 16] = [
     "delta", "omega", "efd", "pm", "pe", "qe", "ifd", "V", "theta", "f", "p_branch", "q_branch",
-    "i_branch", "default",
+    "i_branch", "load_p", "load_q", "default",
 ];
 
 /// An invalid or unresolvable channel spec.
@@ -38,7 +39,7 @@ pub const CHANNEL_NAMES: [&str; 14] = [
 #[non_exhaustive]
 pub enum ChannelError {
     /// A name that is not a channel.
-    #[error("unknown channel `{0}` (known: delta, omega, efd, pm, pe, qe, ifd, V, theta, f, p_branch, q_branch, i_branch, default)")]
+    #[error("unknown channel `{0}` (known: delta, omega, efd, pm, pe, qe, ifd, V, theta, f, p_branch, q_branch, i_branch, load_p, load_q, default)")]
     Unknown(String),
     /// A malformed selection.
     #[error("channel `{channel}`: bad selection `{text}`: {why}")]
@@ -67,6 +68,14 @@ pub enum ChannelError {
         bus: u32,
         /// What is missing (`machine`, `machine exposing its field current`).
         what: &'static str,
+    },
+    /// A selected bus without an in-service load.
+    #[error("channel `{channel}`: no in-service load at bus {bus}")]
+    NoLoad {
+        /// Channel name.
+        channel: String,
+        /// Bus number.
+        bus: u32,
     },
     /// A selected branch that is not in the case.
     #[error("channel `{channel}`: no branch {from}-{to}{ckt} in the case")]
@@ -236,6 +245,10 @@ pub enum Probe {
     BranchQ(usize),
     /// Current magnitude into branch `k` at its from end, pu.
     BranchI(usize),
+    /// Active power consumed by case load `k`, system base.
+    LoadP(usize),
+    /// Reactive power consumed by case load `k`, system base.
+    LoadQ(usize),
 }
 
 /// Resolved channels: column names and their probes.
@@ -374,6 +387,38 @@ pub fn resolve(
                     }
                 }
             }
+            "load_p" | "load_q" => {
+                let mut found = Vec::new();
+                for (k, l) in case.loads.iter().enumerate() {
+                    let number = case.buses[l.bus].number;
+                    if !l.in_service || !in_sel(number) {
+                        continue;
+                    }
+                    found.push(number);
+                    let id = l.id.trim();
+                    let name = if id == "1" {
+                        format!("{ch}_{number}")
+                    } else {
+                        format!("{ch}_{number}_{id}")
+                    };
+                    let probe = if ch == "load_p" {
+                        Probe::LoadP(k)
+                    } else {
+                        Probe::LoadQ(k)
+                    };
+                    push(&mut set, name, probe);
+                }
+                if let Selection::Buses(r) = &item.selection {
+                    for &(a, b) in r {
+                        if a == b && !found.contains(&a) {
+                            return Err(ChannelError::NoLoad {
+                                channel: ch.into(),
+                                bus: a,
+                            });
+                        }
+                    }
+                }
+            }
             "V" | "theta" | "f" => {
                 for (b, &number) in meta.bus_number.iter().enumerate() {
                     if !in_sel(number) {
@@ -477,6 +522,21 @@ impl Simulation {
         v * i.conj()
     }
 
+    /// Complex power consumed by case load `k`, system base: its admittance part at the
+    /// load's scale (`|V|²·(scale·Y)*`) plus what its constant-current/constant-power
+    /// device draws; zero when tripped.
+    pub fn load_power(&self, k: usize) -> c64 {
+        let dae = self.dae();
+        let (bus, y, zip) = dae.load(k);
+        let scale = dae.status().load_scale[k];
+        let v = self.bus_voltage_local(bus);
+        let mut s = (y * scale).conj() * v.norm_sqr();
+        if let Some(d) = zip {
+            s -= self.device_power(d, bus);
+        }
+        s
+    }
+
     /// Complex power into branch `k` at its from end, system base (zero when open).
     pub fn branch_power_from(&self, k: usize) -> c64 {
         let (f, _) = self.dae().branch_ends(k);
@@ -561,6 +621,8 @@ impl Sampler {
                 Probe::BranchP(k) => sim.branch_power_from(k).re,
                 Probe::BranchQ(k) => sim.branch_power_from(k).im,
                 Probe::BranchI(k) => sim.branch_currents(k).0.norm(),
+                Probe::LoadP(k) => sim.load_power(k).re,
+                Probe::LoadQ(k) => sim.load_power(k).im,
             };
         }
     }

@@ -24,6 +24,24 @@ fn specs_parse_names_ranges_and_continuations() {
 }
 
 #[test]
+fn load_channels_parse_with_bus_selections() {
+    let items = parse_spec("load_p:4,7-8,load_q").unwrap();
+    let got: Vec<(&str, &Selection)> = items.iter().map(|i| (i.channel, &i.selection)).collect();
+    assert_eq!(
+        got,
+        vec![
+            ("load_p", &Selection::Buses(vec![(4, 4), (7, 8)])),
+            ("load_q", &Selection::All),
+        ]
+    );
+    assert_eq!(
+        parse_spec("load_p:4-5-1").unwrap_err().to_string(),
+        "channel `load_p`: bad selection `4-5-1`: expected BUS or LOW-HIGH"
+    );
+    assert!(matches!(parse_spec("load_s"), Err(ChannelError::Unknown(n)) if n == "load_s"));
+}
+
+#[test]
 fn bad_specs_say_what_is_wrong() {
     let e = parse_spec("omega,speed").unwrap_err();
     assert!(
