@@ -5,6 +5,7 @@ mod cmd;
 mod engine;
 mod output;
 mod plot;
+mod results_parquet;
 
 use std::process::ExitCode;
 

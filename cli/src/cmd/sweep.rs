@@ -41,11 +41,24 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
         read_dyr(&args.dyr, &case).with_context(|| format!("reading {}", args.dyr.display()))?;
     let points = operating_points(args)?;
     let list = at_points(&contingency_list(&case, set, args.engine.seed)?, &points);
-    let (writer, done) = JsonlWriter::open(&args.out, args.resume)?;
+    // Parquet results are written at the end from a JSON Lines file beside them, which
+    // carries resume and survives a kill.
+    let parquet_out = args
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("parquet"));
+    let jsonl = if parquet_out {
+        let mut p = args.out.clone().into_os_string();
+        p.push(".jsonl");
+        std::path::PathBuf::from(p)
+    } else {
+        args.out.clone()
+    };
+    let (writer, done) = JsonlWriter::open(&jsonl, args.resume)?;
     if let Some(r) = done.iter().find(|r| r.budget != args.engine.budget) {
         bail!(
             "{} holds results of the rollout budget {} (record {}), not {}: resume with the same --budget",
-            args.out.display(),
+            jsonl.display(),
             r.budget,
             r.index,
             args.engine.budget
@@ -67,7 +80,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
             shard.count,
             todo.len(),
             done.len(),
-            args.out.display(),
+            jsonl.display(),
             stages
         ),
         t0,
@@ -88,6 +101,12 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
         Ok(())
     })?;
     meter.finish();
+    if parquet_out {
+        let all = policy_switch::read_records(&jsonl)
+            .with_context(|| format!("reading back {}", jsonl.display()))?;
+        crate::results_parquet::write_results(&args.out, &all)
+            .with_context(|| format!("cannot write {}", args.out.display()))?;
+    }
     progress(
         &format!(
             "done: {}; results in {}",
