@@ -35,15 +35,15 @@ pub fn read_matpower(path: impl AsRef<Path>) -> Result<Case, ParseError> {
 
 /// Parses the text of a MATPOWER `.m` case; `file` is used in error messages and for the case name.
 pub fn parse_matpower(text: &str, file: &Path) -> Result<Case, ParseError> {
-    let tokens = lex(text, file)?;
-    let fields = collect_fields(&tokens, file)?;
+    let mut lexer = Lexer::new(text, file);
+    let fields = collect_fields(&mut lexer, file)?;
     build_case(&fields, file)
 }
 
 // ---------------------------------------------------------------------------
 // Lexer
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum Tok<'a> {
     Word(&'a str),
     Str(&'a str),
@@ -55,7 +55,7 @@ enum Tok<'a> {
     Newline,
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 struct Token<'a> {
     tok: Tok<'a>,
     line: usize,
@@ -70,115 +70,173 @@ fn err(file: &Path, line: usize, field: &str, message: impl Into<String>) -> Par
     }
 }
 
+/// Bytes that make up a word (a number or a name): one table look-up per byte.
+const WORD: [bool; 256] = {
+    let mut t = [false; 256];
+    let mut c = 0;
+    while c < 256 {
+        let b = c as u8;
+        t[c] = b.is_ascii_alphanumeric() || matches!(b, b'_' | b'.' | b'+' | b'-');
+        c += 1;
+    }
+    t
+};
+
 fn is_word_char(c: u8) -> bool {
-    c.is_ascii_alphanumeric() || matches!(c, b'_' | b'.' | b'+' | b'-')
+    WORD[c as usize]
 }
 
-fn lex<'a>(text: &'a str, file: &Path) -> Result<Vec<Token<'a>>, ParseError> {
-    let bytes = text.as_bytes();
-    let mut out = Vec::new();
-    let mut i = 0;
-    let mut line = 1;
-    while i < bytes.len() {
-        let c = bytes[i];
-        match c {
-            b'\n' => {
-                out.push(Token {
-                    tok: Tok::Newline,
-                    line,
-                });
-                line += 1;
-                i += 1;
-            }
-            b' ' | b'\t' | b'\r' => i += 1,
-            b'%' => {
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'.' if bytes[i..].starts_with(b"...") => {
-                // Continuation: drop the rest of the line and its newline.
-                while i < bytes.len() && bytes[i] != b'\n' {
-                    i += 1;
-                }
-                if i < bytes.len() {
-                    line += 1;
-                    i += 1;
-                }
-            }
-            b'=' => {
-                out.push(Token { tok: Tok::Eq, line });
-                i += 1;
-            }
-            b'[' | b'{' | b'(' => {
-                out.push(Token {
-                    tok: Tok::Open(c as char),
-                    line,
-                });
-                i += 1;
-            }
-            b']' | b'}' | b')' => {
-                out.push(Token {
-                    tok: Tok::Close(c as char),
-                    line,
-                });
-                i += 1;
-            }
-            b';' => {
-                out.push(Token {
-                    tok: Tok::Semi,
-                    line,
-                });
-                i += 1;
-            }
-            b',' => {
-                out.push(Token {
-                    tok: Tok::Comma,
-                    line,
-                });
-                i += 1;
-            }
-            b'\'' | b'"' => {
-                let start = i + 1;
-                let mut j = start;
-                while j < bytes.len() && bytes[j] != c && bytes[j] != b'\n' {
-                    j += 1;
-                }
-                if j >= bytes.len() || bytes[j] != c {
-                    return Err(err(file, line, "string", "unterminated string"));
-                }
-                out.push(Token {
-                    tok: Tok::Str(&text[start..j]),
-                    line,
-                });
-                i = j + 1;
-            }
-            _ if is_word_char(c) => {
-                let start = i;
-                while i < bytes.len() && is_word_char(bytes[i]) {
-                    // `1e-3` and `-2` are one word; a `...` continuation ends it.
-                    if bytes[i..].starts_with(b"...") {
-                        break;
-                    }
-                    i += 1;
-                }
-                out.push(Token {
-                    tok: Tok::Word(&text[start..i]),
-                    line,
-                });
-            }
-            _ => {
-                // Anything else (operators in code we skip) becomes its own word.
-                let ch_len = text[i..].chars().next().map_or(1, char::len_utf8);
-                out.push(Token {
-                    tok: Tok::Word(&text[i..i + ch_len]),
-                    line,
-                });
-                i += ch_len;
-            }
+/// Tokens on demand, with two tokens of look-ahead: the tables are read straight from the
+/// text, without a token vector.
+struct Lexer<'a, 'f> {
+    text: &'a str,
+    file: &'f Path,
+    i: usize,
+    line: usize,
+    ahead: [Option<Token<'a>>; 2],
+    n_ahead: usize,
+}
+
+impl<'a, 'f> Lexer<'a, 'f> {
+    fn new(text: &'a str, file: &'f Path) -> Self {
+        Lexer {
+            text,
+            file,
+            i: 0,
+            line: 1,
+            ahead: [None, None],
+            n_ahead: 0,
         }
     }
-    Ok(out)
+
+    /// The `k`-th token ahead (`k` < 2) without consuming it.
+    fn peek(&mut self, k: usize) -> Result<Option<Token<'a>>, ParseError> {
+        while self.n_ahead <= k {
+            let t = self.scan()?;
+            self.ahead[self.n_ahead] = t;
+            self.n_ahead += 1;
+            if t.is_none() {
+                break;
+            }
+        }
+        Ok(if k < self.n_ahead {
+            self.ahead[k]
+        } else {
+            None
+        })
+    }
+
+    /// The next token, consumed.
+    fn next(&mut self) -> Result<Option<Token<'a>>, ParseError> {
+        if self.n_ahead > 0 {
+            let t = self.ahead[0];
+            self.ahead[0] = self.ahead[1].take();
+            self.n_ahead -= 1;
+            return Ok(t);
+        }
+        self.scan()
+    }
+
+    /// The line of the last token read (for an error at the end of the file).
+    fn line(&self) -> usize {
+        self.line
+    }
+
+    fn scan(&mut self) -> Result<Option<Token<'a>>, ParseError> {
+        let (text, bytes) = (self.text, self.text.as_bytes());
+        let mut i = self.i;
+        let line = &mut self.line;
+        let tok = loop {
+            let Some(&c) = bytes.get(i) else {
+                self.i = i;
+                return Ok(None);
+            };
+            match c {
+                b'\n' => {
+                    let t = Token {
+                        tok: Tok::Newline,
+                        line: *line,
+                    };
+                    *line += 1;
+                    i += 1;
+                    break t;
+                }
+                b' ' | b'\t' | b'\r' => {
+                    i += 1;
+                    while let Some(b' ' | b'\t' | b'\r') = bytes.get(i) {
+                        i += 1;
+                    }
+                }
+                b'%' => {
+                    while i < bytes.len() && bytes[i] != b'\n' {
+                        i += 1;
+                    }
+                }
+                b'.' if bytes[i..].starts_with(b"...") => {
+                    // Continuation: drop the rest of the line and its newline.
+                    while i < bytes.len() && bytes[i] != b'\n' {
+                        i += 1;
+                    }
+                    if i < bytes.len() {
+                        *line += 1;
+                        i += 1;
+                    }
+                }
+                b'=' | b'[' | b'{' | b'(' | b']' | b'}' | b')' | b';' | b',' => {
+                    let tok = match c {
+                        b'=' => Tok::Eq,
+                        b'[' | b'{' | b'(' => Tok::Open(c as char),
+                        b']' | b'}' | b')' => Tok::Close(c as char),
+                        b';' => Tok::Semi,
+                        _ => Tok::Comma,
+                    };
+                    i += 1;
+                    break Token { tok, line: *line };
+                }
+                b'\'' | b'"' => {
+                    let start = i + 1;
+                    let mut j = start;
+                    while j < bytes.len() && bytes[j] != c && bytes[j] != b'\n' {
+                        j += 1;
+                    }
+                    if j >= bytes.len() || bytes[j] != c {
+                        return Err(err(self.file, *line, "string", "unterminated string"));
+                    }
+                    i = j + 1;
+                    break Token {
+                        tok: Tok::Str(&text[start..j]),
+                        line: *line,
+                    };
+                }
+                _ if is_word_char(c) => {
+                    let start = i;
+                    while i < bytes.len() && is_word_char(bytes[i]) {
+                        // `1e-3` and `-2` are one word; a `...` continuation ends it.
+                        if bytes[i] == b'.' && bytes[i..].starts_with(b"...") {
+                            break;
+                        }
+                        i += 1;
+                    }
+                    break Token {
+                        tok: Tok::Word(&text[start..i]),
+                        line: *line,
+                    };
+                }
+                _ => {
+                    // Anything else (operators in code we skip) becomes its own word.
+                    let ch_len = text[i..].chars().next().map_or(1, char::len_utf8);
+                    let t = Token {
+                        tok: Tok::Word(&text[i..i + ch_len]),
+                        line: *line,
+                    };
+                    i += ch_len;
+                    break t;
+                }
+            }
+        };
+        self.i = i;
+        Ok(Some(tok))
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -214,100 +272,111 @@ struct Field<'a> {
 
 type Fields<'a> = HashMap<&'a str, Field<'a>>;
 
-fn collect_fields<'a>(toks: &[Token<'a>], file: &Path) -> Result<Fields<'a>, ParseError> {
+fn collect_fields<'a>(lx: &mut Lexer<'a, '_>, file: &Path) -> Result<Fields<'a>, ParseError> {
     let mut fields = HashMap::new();
-    let mut i = 0;
-    while i < toks.len() {
+    while let Some(first) = lx.peek(0)? {
         // Statement start: `mpc.NAME =`.
-        let stmt = match (&toks[i].tok, toks.get(i + 1).map(|t| &t.tok)) {
+        let stmt = match (first.tok, lx.peek(1)?.map(|t| t.tok)) {
             (Tok::Word(w), Some(Tok::Eq)) if w.starts_with("mpc.") => Some(&w[4..]),
             _ => None,
         };
         let Some(name) = stmt else {
-            i = skip_statement(toks, i);
+            skip_statement(lx)?;
             continue;
         };
-        let line = toks[i].line;
-        i += 2;
-        let (value, next) = parse_value(toks, i, file, name)?;
-        i = next;
-        fields.insert(name, Field { line, value });
+        lx.next()?;
+        lx.next()?;
+        let value = parse_value(lx, file, name)?;
+        fields.insert(
+            name,
+            Field {
+                line: first.line,
+                value,
+            },
+        );
     }
     Ok(fields)
 }
 
 /// Skips to just after the end of the current statement (`;` or newline at depth 0).
-fn skip_statement(toks: &[Token<'_>], mut i: usize) -> usize {
+fn skip_statement(lx: &mut Lexer<'_, '_>) -> Result<(), ParseError> {
     let mut depth = 0usize;
-    while i < toks.len() {
-        match toks[i].tok {
+    while let Some(t) = lx.next()? {
+        match t.tok {
             Tok::Open(_) => depth += 1,
             Tok::Close(_) => depth = depth.saturating_sub(1),
-            Tok::Semi | Tok::Newline if depth == 0 => return i + 1,
+            Tok::Semi | Tok::Newline if depth == 0 => return Ok(()),
             _ => {}
         }
-        i += 1;
     }
-    i
+    Ok(())
 }
 
 fn parse_value<'a>(
-    toks: &[Token<'a>],
-    i: usize,
+    lx: &mut Lexer<'a, '_>,
     file: &Path,
     name: &str,
-) -> Result<(Value<'a>, usize), ParseError> {
-    let Some(first) = toks.get(i) else {
-        let line = toks.last().map_or(0, |t| t.line);
-        return Err(err(file, line, name, "expected a value after `=`"));
+) -> Result<Value<'a>, ParseError> {
+    let Some(first) = lx.peek(0)? else {
+        return Err(err(file, lx.line(), name, "expected a value after `=`"));
     };
     match first.tok {
-        Tok::Open('[') => parse_matrix(toks, i + 1, file, name, first.line),
-        Tok::Open('{') => parse_cells(toks, i + 1, file, name, first.line),
+        Tok::Open('[') => {
+            lx.next()?;
+            parse_matrix(lx, file, name, first.line)
+        }
+        Tok::Open('{') => {
+            lx.next()?;
+            parse_cells(lx, file, name, first.line)
+        }
         Tok::Word(w)
             if matches!(
-                toks.get(i + 1).map(|t| &t.tok),
+                lx.peek(1)?.map(|t| t.tok),
                 Some(Tok::Semi | Tok::Newline) | None
             ) =>
         {
-            let cell = Cell {
+            lx.next()?;
+            skip_statement(lx)?;
+            Ok(Value::Scalar(Cell {
                 text: w,
                 line: first.line,
-            };
-            Ok((Value::Scalar(cell), skip_statement(toks, i + 1)))
+            }))
         }
-        _ => Ok((Value::Other, skip_statement(toks, i))),
+        _ => {
+            skip_statement(lx)?;
+            Ok(Value::Other)
+        }
     }
 }
 
 fn parse_matrix<'a>(
-    toks: &[Token<'a>],
-    mut i: usize,
+    lx: &mut Lexer<'a, '_>,
     file: &Path,
     name: &str,
     open_line: usize,
-) -> Result<(Value<'a>, usize), ParseError> {
+) -> Result<Value<'a>, ParseError> {
     let mut rows = Vec::new();
     let mut cur = Row {
         line: open_line,
         cells: Vec::new(),
     };
-    while i < toks.len() {
-        let t = &toks[i];
+    while let Some(t) = lx.next()? {
         match t.tok {
             Tok::Close(']') => {
                 if !cur.cells.is_empty() {
                     rows.push(cur);
                 }
-                return Ok((Value::Matrix(rows), skip_statement(toks, i + 1)));
+                skip_statement(lx)?;
+                return Ok(Value::Matrix(rows));
             }
             Tok::Semi | Tok::Newline => {
                 if !cur.cells.is_empty() {
+                    let width = cur.cells.len();
                     rows.push(std::mem::replace(
                         &mut cur,
                         Row {
                             line: t.line,
-                            cells: Vec::new(),
+                            cells: Vec::with_capacity(width),
                         },
                     ));
                 }
@@ -331,7 +400,6 @@ fn parse_matrix<'a>(
                 ));
             }
         }
-        i += 1;
     }
     Err(err(
         file,
@@ -342,25 +410,24 @@ fn parse_matrix<'a>(
 }
 
 fn parse_cells<'a>(
-    toks: &[Token<'a>],
-    mut i: usize,
+    lx: &mut Lexer<'a, '_>,
     file: &Path,
     name: &str,
     open_line: usize,
-) -> Result<(Value<'a>, usize), ParseError> {
+) -> Result<Value<'a>, ParseError> {
     let mut cells = Vec::new();
     let mut depth = 0usize;
-    while i < toks.len() {
-        match toks[i].tok {
+    while let Some(t) = lx.next()? {
+        match t.tok {
             Tok::Close('}') if depth == 0 => {
-                return Ok((Value::Cells(cells), skip_statement(toks, i + 1)));
+                skip_statement(lx)?;
+                return Ok(Value::Cells(cells));
             }
             Tok::Open(_) => depth += 1,
             Tok::Close(_) => depth = depth.saturating_sub(1),
             Tok::Str(s) if depth == 0 => cells.push(s),
             _ => {}
         }
-        i += 1;
     }
     Err(err(
         file,
@@ -413,13 +480,12 @@ struct RowReader<'r, 'a> {
 
 impl RowReader<'_, '_> {
     fn num(&self, col: usize) -> Result<f64, ParseError> {
-        let field = format!("{}.{}", self.table, self.cols[col]);
         let cell = self.row.cells[col];
         parse_number(cell.text).ok_or_else(|| {
             err(
                 self.file,
                 cell.line,
-                &field,
+                &format!("{}.{}", self.table, self.cols[col]),
                 format!("expected a number, found `{}`", cell.text),
             )
         })
@@ -476,6 +542,9 @@ impl RowReader<'_, '_> {
 }
 
 fn parse_number(s: &str) -> Option<f64> {
+    if let Some(v) = super::number::fast_f64(s) {
+        return Some(v);
+    }
     match s {
         "Inf" | "inf" | "+Inf" => Some(f64::INFINITY),
         "-Inf" | "-inf" => Some(f64::NEG_INFINITY),

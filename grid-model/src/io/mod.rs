@@ -5,6 +5,7 @@ pub mod detect;
 pub mod dyr;
 mod error;
 pub mod matpower;
+mod number;
 pub mod psse_raw;
 
 pub use detect::read_case;

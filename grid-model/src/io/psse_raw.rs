@@ -280,8 +280,7 @@ impl Ctx<'_> {
 
 fn parse_f64(t: &str) -> Option<f64> {
     let t = t.trim();
-    t.parse::<f64>()
-        .ok()
+    super::number::parse_f64(t)
         .or_else(|| t.replace(['D', 'd'], "E").parse().ok())
         .filter(|v: &f64| v.is_finite())
 }

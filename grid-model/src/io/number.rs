@@ -1,0 +1,181 @@
+//! Fast decimal-to-`f64` conversion for case files: the exact fast path (Clinger's) for
+//! numbers of up to 19 significant digits and a decimal exponent within ±22, which covers
+//! nearly every number in MATPOWER and RAW tables; anything else goes to `str::parse`. Both
+//! give the correctly rounded value, so results are identical to `s.parse::<f64>()`.
+
+/// Powers of ten that are exact in `f64`.
+const POW10: [f64; 23] = [
+    1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
+    1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
+];
+
+/// `s.parse::<f64>().ok()`, faster for plain decimals such as `-24.93`, `345` or `1e-3`.
+pub(crate) fn parse_f64(s: &str) -> Option<f64> {
+    fast(s.as_bytes()).or_else(|| s.parse().ok())
+}
+
+/// The fast path alone: `Some` (finite, and equal to `s.parse::<f64>()`) for plain decimals,
+/// `None` for anything it does not cover, valid or not.
+pub(crate) fn fast_f64(s: &str) -> Option<f64> {
+    fast(s.as_bytes())
+}
+
+/// The fast path, or `None` when it does not apply (the caller then parses slowly).
+fn fast(b: &[u8]) -> Option<f64> {
+    let mut i = 0;
+    let neg = match b.first()? {
+        b'-' => {
+            i += 1;
+            true
+        }
+        b'+' => {
+            i += 1;
+            false
+        }
+        _ => false,
+    };
+    let mut mant: u64 = 0;
+    let mut digits = 0u32;
+    let mut frac = 0i32;
+    let mut any = false;
+    while let Some(&c) = b.get(i) {
+        if !c.is_ascii_digit() {
+            break;
+        }
+        any = true;
+        if mant != 0 || c != b'0' {
+            digits += 1;
+        }
+        mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+        i += 1;
+    }
+    if b.get(i) == Some(&b'.') {
+        i += 1;
+        while let Some(&c) = b.get(i) {
+            if !c.is_ascii_digit() {
+                break;
+            }
+            any = true;
+            if mant != 0 || c != b'0' {
+                digits += 1;
+            }
+            mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+            frac += 1;
+            i += 1;
+        }
+    }
+    if !any || digits > 19 {
+        return None;
+    }
+    let mut exp = 0i32;
+    if let Some(&(b'e' | b'E')) = b.get(i) {
+        i += 1;
+        let eneg = match b.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        while let Some(&c) = b.get(i) {
+            if !c.is_ascii_digit() || i - start >= 4 {
+                break;
+            }
+            exp = exp * 10 + i32::from(c - b'0');
+            i += 1;
+        }
+        if i == start {
+            return None;
+        }
+        if eneg {
+            exp = -exp;
+        }
+    }
+    if i != b.len() || mant > 1 << 53 {
+        return None;
+    }
+    let e = exp - frac;
+    let m = mant as f64;
+    let v = match e {
+        0 => m,
+        1..=22 => m * POW10[e as usize],
+        -22..=-1 => m / POW10[(-e) as usize],
+        _ if mant == 0 => 0.0,
+        _ => return None,
+    };
+    Some(if neg { -v } else { v })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn agrees_with_std_bit_for_bit() {
+        let fixed = [
+            "0",
+            "-0",
+            "+0",
+            "0.0",
+            "-0.000",
+            "1",
+            "345",
+            "-24.93",
+            "0.0139",
+            "1e-3",
+            "1E+3",
+            "1.5e300",
+            "4.9e-324",
+            "123456789012345678",
+            "1234567890123456789012",
+            "9007199254740993",
+            "9007199254740992",
+            ".5",
+            "5.",
+            "-.25",
+            "1e22",
+            "1e23",
+            "1e-22",
+            "1e-23",
+            "0.1",
+            "99999.99999",
+            "1.7976931348623157e308",
+            "2.2250738585072014e-308",
+            "00012.5000",
+        ];
+        let mut all: Vec<String> = fixed.iter().map(|s| s.to_string()).collect();
+        let mut x: u64 = 0x9E3779B97F4A7C15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        for _ in 0..100_000 {
+            let r = next();
+            let int = r % 100_000;
+            let dec = next() % 10u64.pow((r >> 20) as u32 % 9);
+            let width = (r >> 24) as usize % 9;
+            let sign = if r & (1 << 40) != 0 { "-" } else { "" };
+            all.push(format!("{sign}{int}.{dec:0width$}"));
+            let e = (next() % 60) as i32 - 30;
+            all.push(format!("{sign}{}e{e}", next() % 10_000_000));
+            all.push(format!("{}", f64::from_bits(next() >> 2)));
+        }
+        for s in &all {
+            let want: Option<f64> = s.parse().ok();
+            let got = parse_f64(s);
+            assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits), "{s}");
+        }
+        for bad in [
+            "", "-", "+", ".", "e5", "1e", "1e+", "1.2.3", "1,5", "0x10", "--1", "1 ",
+        ] {
+            assert_eq!(parse_f64(bad), bad.parse::<f64>().ok(), "{bad:?}");
+        }
+    }
+}
