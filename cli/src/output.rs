@@ -16,11 +16,11 @@ use parquet::schema::types::Type;
 
 /// Bytes of rows a Parquet writer keeps in memory; further rows go to a spill file beside
 /// the output until the file is closed.
-const MEMORY_BYTES: usize = 16 << 20;
+const MEMORY_BYTES: usize = 8 << 20;
 /// Bytes of rows gathered before they are stored column by column (one tile).
 const TILE_BYTES: usize = 1 << 20;
 /// Bytes of column values gathered for the column writers at a time when closing.
-const BLOCK_BYTES: usize = 4 << 20;
+const BLOCK_BYTES: usize = 2 << 20;
 
 /// Opens a trajectory file: `.parquet` (or `.pq`) for Parquet with `metadata` as file
 /// key-value metadata, anything else CSV. With `threaded`, the file is written on its own
@@ -177,7 +177,7 @@ impl<W: io::Write + Send> ParquetSink<W> {
                 self.held += size;
                 self.tiles.push(Tile::Memory {
                     rows: n,
-                    values: self.scratch.clone(),
+                    values: std::mem::take(&mut self.scratch),
                 });
             }
         }
@@ -207,7 +207,24 @@ impl<W: io::Write + Send> ParquetSink<W> {
             .build();
         let mut writer = SerializedFileWriter::new(out, schema, Arc::new(props)).map_err(pq)?;
         let total: usize = self.tiles.iter().map(Tile::rows).sum();
-        if total > 0 {
+        if total > 0 && self.spill.is_none() {
+            // Every tile in memory: each column is written straight from its tiles.
+            let mut rg = writer.next_row_group().map_err(pq)?;
+            let mut c = 0;
+            while let Some(mut col) = rg.next_column().map_err(pq)? {
+                let typed = col.typed::<DoubleType>();
+                for tile in &self.tiles {
+                    if let Tile::Memory { rows, values } = tile {
+                        typed
+                            .write_batch(&values[c * rows..(c + 1) * rows], None, None)
+                            .map_err(pq)?;
+                    }
+                }
+                col.close().map_err(pq)?;
+                c += 1;
+            }
+            rg.close().map_err(pq)?;
+        } else if total > 0 {
             let group = (BLOCK_BYTES / (8 * total)).clamp(1, self.width);
             let mut block = vec![0.0; group * total];
             let mut rg = writer.next_row_group().map_err(pq)?;
@@ -408,24 +425,30 @@ mod tests {
             })
             .collect();
         // 64 rows a tile (4 kB), 4 tiles in memory: most tiles are spilled, and the last
-        // one is partial.
-        let mut sink = ParquetSink::new(File::create(&path).unwrap(), Vec::new())
-            .spill_to(spill.clone())
-            .with_budget(16 << 10, 4 << 10);
-        sink.begin(&names).unwrap();
-        let mut saw_spill = false;
-        for r in &rows {
-            sink.row(r[0], &r[1..]).unwrap();
-            saw_spill |= spill.exists();
-        }
-        sink.finish().unwrap();
-        assert!(saw_spill, "the budget forces a spill file");
-        assert!(!spill.exists(), "the spill file is removed on close");
-        let back = read_rows(&path);
-        assert_eq!(back.len(), rows.len());
-        for (a, b) in back.iter().zip(&rows) {
-            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(a), bits(b));
+        // one is partial. Then the same tiles all in memory.
+        for memory in [16 << 10, 1 << 30] {
+            let mut sink = ParquetSink::new(File::create(&path).unwrap(), Vec::new())
+                .spill_to(spill.clone())
+                .with_budget(memory, 4 << 10);
+            sink.begin(&names).unwrap();
+            let mut saw_spill = false;
+            for r in &rows {
+                sink.row(r[0], &r[1..]).unwrap();
+                saw_spill |= spill.exists();
+            }
+            sink.finish().unwrap();
+            assert_eq!(
+                saw_spill,
+                memory < rows.len() * 64,
+                "spill file only past the budget"
+            );
+            assert!(!spill.exists(), "the spill file is removed on close");
+            let back = read_rows(&path);
+            assert_eq!(back.len(), rows.len());
+            for (a, b) in back.iter().zip(&rows) {
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(a), bits(b));
+            }
         }
         std::fs::remove_dir_all(&dir).ok();
     }
