@@ -10,7 +10,7 @@ use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
 
-use anyhow::{bail, Context};
+use anyhow::Context;
 use parquet::basic::{Compression, ConvertedType, Repetition, Type as Physical, ZstdLevel};
 use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
 use parquet::file::properties::WriterProperties;
@@ -201,7 +201,7 @@ pub fn read_results(path: &Path) -> anyhow::Result<Vec<SweepRecord>> {
                         .with_context(|| format!("{}: row {r}, column {name}", path.display()))?
                 }
                 Field::Str(s) => serde_json::Value::String(s.clone()),
-                other => bail!(
+                other => anyhow::bail!(
                     "{}: row {r}, column {name}: unexpected {other:?}",
                     path.display()
                 ),

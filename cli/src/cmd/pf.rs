@@ -2,6 +2,8 @@
 
 use std::path::Path;
 
+use std::io::Write as _;
+
 use anyhow::Context;
 use grid_model::io::matpower::parse_matpower;
 use grid_model::io::read_case;
@@ -131,31 +133,96 @@ fn json_report(
 }
 
 fn print_json(report: &JsonReport) -> anyhow::Result<()> {
-    let text = serde_json::to_string_pretty(report).context("serialising the JSON report")?;
-    println!("{text}");
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, std::io::stdout().lock());
+    serde_json::to_writer_pretty(&mut out, report).context("serialising the JSON report")?;
+    out.write_all(b"\n")?;
+    out.flush().context("writing the JSON report")?;
     Ok(())
+}
+
+/// Appends `v` with `decimals` decimals (≤ 6), right-aligned in `width`, exactly as
+/// `format!("{v:>width$.decimals$}")` does, without the exact-decimal machinery of `fmt`
+/// except near a rounding tie, where it defers to it.
+fn push_fixed(out: &mut String, v: f64, width: usize, decimals: u32) {
+    use std::fmt::Write as _;
+    let scale = 10f64.powi(decimals as i32);
+    let m = v.abs() * scale;
+    let frac = m - m.trunc();
+    // The product's rounding error is below 1 ulp of m; stay clear of the tie by 4.
+    let near_tie = (frac - 0.5).abs() <= 4.0 * m * f64::EPSILON;
+    if !v.is_finite() || m >= 1e15 || near_tie {
+        let _ = write!(out, "{v:>width$.prec$}", prec = decimals as usize);
+        return;
+    }
+    let mut digits = m.round() as u64;
+    let mut buf = [0u8; 32];
+    let mut k = buf.len();
+    for d in 0..decimals.max(1) + 20 {
+        if d == decimals && decimals > 0 {
+            k -= 1;
+            buf[k] = b'.';
+        }
+        k -= 1;
+        buf[k] = b'0' + (digits % 10) as u8;
+        digits /= 10;
+        if digits == 0 && d >= decimals {
+            break;
+        }
+    }
+    if v.is_sign_negative() {
+        k -= 1;
+        buf[k] = b'-';
+    }
+    let text = &buf[k..];
+    for _ in text.len()..width {
+        out.push(' ');
+    }
+    out.push_str(std::str::from_utf8(text).expect("ASCII digits"));
+}
+
+/// Appends `v` right-aligned in `width` (integers).
+fn push_right(out: &mut String, mut v: u32, width: usize) {
+    let mut buf = [0u8; 10];
+    let mut k = buf.len();
+    loop {
+        k -= 1;
+        buf[k] = b'0' + (v % 10) as u8;
+        v /= 10;
+        if v == 0 {
+            break;
+        }
+    }
+    for _ in buf.len() - k..width {
+        out.push(' ');
+    }
+    out.push_str(std::str::from_utf8(&buf[k..]).expect("ASCII digits"));
 }
 
 fn print_text(case: &Case, sol: &PowerFlowSolution) {
     let base = case.base_mva;
-    println!(
-        "Power flow: {} ({} buses, {} branches)",
+    let mut out = String::with_capacity(64 * (case.buses.len() + 4));
+    out.push_str(&format!(
+        "Power flow: {} ({} buses, {} branches)\n",
         case.name,
         case.buses.len(),
         case.branches.len()
-    );
-    println!(
-        "{:>8}  {:<12} {:>8} {:>10}",
+    ));
+    out.push_str(&format!(
+        "{:>8}  {:<12} {:>8} {:>10}\n",
         "bus", "name", "Vm (pu)", "Va (deg)"
-    );
+    ));
     for (b, bus) in case.buses.iter().enumerate() {
-        println!(
-            "{:>8}  {:<12} {:>8.4} {:>10.4}",
-            bus.number,
-            bus.name,
-            sol.vm[b],
-            sol.va[b].to_degrees()
-        );
+        push_right(&mut out, bus.number, 8);
+        out.push_str("  ");
+        out.push_str(&bus.name);
+        for _ in bus.name.chars().count()..12 {
+            out.push(' ');
+        }
+        out.push(' ');
+        push_fixed(&mut out, sol.vm[b], 8, 4);
+        out.push(' ');
+        push_fixed(&mut out, sol.va[b].to_degrees(), 10, 4);
+        out.push('\n');
     }
     let pg: f64 = sol.pg.iter().sum::<f64>() * base;
     let qg: f64 = sol.qg.iter().sum::<f64>() * base;
@@ -164,8 +231,67 @@ fn print_text(case: &Case, sol: &PowerFlowSolution) {
         pd += l.p_at(sol.vm[l.bus]) * base;
         qd += l.q_at(sol.vm[l.bus]) * base;
     }
-    println!(
-        "converged in {} iterations, max mismatch {:.2e} pu; generation {pg:.2} MW {qg:.2} MVAr; load {pd:.2} MW {qd:.2} MVAr",
+    out.push_str(&format!(
+        "converged in {} iterations, max mismatch {:.2e} pu; generation {pg:.2} MW {qg:.2} MVAr; load {pd:.2} MW {qd:.2} MVAr\n",
         sol.iterations, sol.max_mismatch_pu
-    );
+    ));
+    // One write; a closed pipe (`| head`) is not an error of the power flow.
+    let _ = std::io::stdout().lock().write_all(out.as_bytes());
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fixed_formatting_matches_fmt() {
+        let mut vals = vec![
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.5,
+            1.00005,
+            1.00015,
+            0.99995,
+            -0.00004,
+            -0.00005,
+            123.45675,
+            1e-9,
+            -1e-9,
+            9.99995,
+            99999.99995,
+            1e14,
+            1e16,
+            0.1,
+            0.2,
+            0.3,
+            -179.99999,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+        ];
+        let mut x: u64 = 0x243F6A8885A308D3;
+        for _ in 0..200_000 {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+            vals.push((u - 0.5) * 400.0);
+            vals.push(0.9 + 0.2 * u);
+            // Exact ties at 4 and 2 decimals.
+            vals.push(((x % 2_000_000) as f64 + 0.5) / 1e4);
+            vals.push(((x % 20_000) as f64 - 10_000.5) / 100.0);
+        }
+        for &v in &vals {
+            for (w, d) in [(8, 4), (10, 4), (0, 2), (12, 6)] {
+                let mut s = String::new();
+                push_fixed(&mut s, v, w, d);
+                assert_eq!(s, format!("{v:>w$.d$}", d = d as usize), "{v:e} at {w}.{d}");
+            }
+        }
+        let mut s = String::new();
+        push_right(&mut s, 39, 8);
+        assert_eq!(s, format!("{:>8}", 39));
+    }
 }
