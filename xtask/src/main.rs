@@ -5,6 +5,9 @@
 //!   time, solver counters) and, when `python3 -c "import andes"` works, ANDES on the same
 //!   scenarios with the time ratio. Prints a Markdown table; `--write` also appends it to
 //!   `docs/BENCHMARKS.md`.
+//! - `cargo xtask bench-output [--runs N] [--large N] [--pf N] [--write]`: the cost of
+//!   `simulate --out` (CSV, Parquet, writer thread or inline) on IEEE 39 and ACTIVSg2000,
+//!   and `pf case2383wp.m` against PYPOWER, on whole processes (wall and CPU).
 //! - `cargo xtask validate`: runs the release simulate on every ANDES reference in
 //!   `tests/data/reference/andes` and compares with
 //!   `grid_model::dynamics::trajectory::compare`; exits non-zero on a failure.
@@ -16,6 +19,7 @@
 #![deny(missing_docs)]
 
 mod bench;
+mod bench_output;
 mod runner;
 mod scenarios;
 mod slurm;
@@ -36,6 +40,8 @@ struct Cli {
 enum Command {
     /// Whole-run benchmarks of `gridswitch simulate` (and ANDES when available).
     Bench(bench::BenchArgs),
+    /// What trajectory output and power-flow printing cost, on whole processes.
+    BenchOutput(bench_output::BenchOutputArgs),
     /// Compare `gridswitch simulate` with every ANDES reference trajectory.
     Validate(validate::ValidateArgs),
     /// Run a sweep as a Slurm job array on a single-node localhost cluster and compare it
@@ -47,6 +53,7 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Bench(a) => bench::run(&a),
+        Command::BenchOutput(a) => bench_output::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::SlurmDemo(a) => slurm::run(&a),
     };
