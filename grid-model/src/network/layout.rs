@@ -154,7 +154,9 @@ impl Layout {
                 header = false;
                 let names: Vec<String> = cells.iter().map(|c| c.to_ascii_lowercase()).collect();
                 if names != ["bus", "x", "y"] {
-                    return Err(err(format!("expected the header `bus,x,y`, found `{line}`")));
+                    return Err(err(format!(
+                        "expected the header `bus,x,y`, found `{line}`"
+                    )));
                 }
                 continue;
             }
@@ -202,7 +204,14 @@ impl Layout {
                 f64::NEG_INFINITY,
                 f64::NEG_INFINITY,
             ],
-            |b, p| [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])],
+            |b, p| {
+                [
+                    b[0].min(p[0]),
+                    b[1].min(p[1]),
+                    b[2].max(p[0]),
+                    b[3].max(p[1]),
+                ]
+            },
         )
     }
 }
@@ -304,7 +313,9 @@ fn pivot_mds(
     }
     let mut axes: Vec<Vec<f64>> = Vec::new();
     for axis in 0..2 {
-        let mut v: Vec<f64> = (0..k).map(|j| 1.0 + ((j * 7 + axis * 3) % 11) as f64).collect();
+        let mut v: Vec<f64> = (0..k)
+            .map(|j| 1.0 + ((j * 7 + axis * 3) % 11) as f64)
+            .collect();
         for _ in 0..200 {
             let mut w: Vec<f64> = (0..k)
                 .map(|a| (0..k).map(|b| gram[a * k + b] * v[b]).sum())
@@ -451,11 +462,23 @@ mod tests {
         let short: String = text.lines().take(10).map(|s| format!("{s}\n")).collect();
         assert!(matches!(
             Layout::from_csv(&short, &case),
-            Err(LayoutError::Missing { count: 31, first: 9 })
+            Err(LayoutError::Missing {
+                count: 31,
+                first: 9
+            })
         ));
-        for bad in ["x,y\n1,2\n", "bus,x,y\n1,2\n", "bus,x,y\n1,a,2\n", "bus,x,y\n1,inf,2\n", ""] {
+        for bad in [
+            "x,y\n1,2\n",
+            "bus,x,y\n1,2\n",
+            "bus,x,y\n1,a,2\n",
+            "bus,x,y\n1,inf,2\n",
+            "",
+        ] {
             assert!(
-                matches!(Layout::from_csv(bad, &case), Err(LayoutError::Coords { .. })),
+                matches!(
+                    Layout::from_csv(bad, &case),
+                    Err(LayoutError::Coords { .. })
+                ),
                 "{bad:?}"
             );
         }
