@@ -14,6 +14,7 @@ mod error;
 mod experiment;
 mod gain;
 mod mdp;
+mod network;
 mod process;
 mod reward;
 mod rollout;
@@ -35,6 +36,7 @@ pub use mdp::{
     Exogenous, MdpConfig, MdpState, StageAction, StageRecord, Step, StreamKey, Worker, World,
     WorldSpec, NONE,
 };
+pub use network::NetworkState;
 pub use process::Mdp;
 pub use reward::{counted_load_mva, stage_reward, terminal_reward, value, ValueKind};
 pub use rollout::{estimate, rollout, rollout_states, Estimate, Rollout, RolloutStates};
@@ -47,4 +49,4 @@ pub use sweep::{
 pub use switching::{
     argmax, switch, switch_from, switch_known, DecisionRecord, SwitchConfig, SwitchRun,
 };
-pub use timeline::{replay, TimelinePoint};
+pub use timeline::{replay, replay_states, TimelinePoint};

@@ -176,6 +176,13 @@ pub struct Worker {
     protection: Protection,
 }
 
+impl Worker {
+    /// The simulation and the relays.
+    pub(crate) fn parts(&self) -> (&Simulation, &Protection) {
+        (&self.sim, &self.protection)
+    }
+}
+
 /// Everything needed to set up a [`World`].
 pub struct WorldSpec {
     /// The case.

@@ -3,6 +3,7 @@
 
 use crate::error::SwitchError;
 use crate::mdp::{MdpState, Step, World};
+use crate::network::NetworkState;
 
 /// One sample of a replayed trajectory.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -27,8 +28,23 @@ pub fn replay(
     s0: &MdpState,
     path: &[Option<usize>],
 ) -> Result<Vec<TimelinePoint>, SwitchError> {
+    Ok(replay_states(world, s0, path, false)?.0)
+}
+
+/// [`replay`], also returning the network at `s0` and at the end of every stage that ran
+/// when `network` is set (empty otherwise).
+pub fn replay_states(
+    world: &World,
+    s0: &MdpState,
+    path: &[Option<usize>],
+    network: bool,
+) -> Result<(Vec<TimelinePoint>, Vec<NetworkState>), SwitchError> {
     let mut w = world.worker()?;
     let mut points = vec![point(&s0.outcome, 0)];
+    let mut states = Vec::new();
+    if network {
+        states.push(world.network_state(s0)?);
+    }
     let mut s = s0.clone();
     for (k, &p) in path.iter().enumerate() {
         let mut stage_points = Vec::new();
@@ -43,8 +59,11 @@ pub fn replay(
             Step::Advanced(next, _) => s = *next,
             _ => break,
         }
+        if network {
+            states.push(world.network_state(&s)?);
+        }
     }
-    Ok(points)
+    Ok((points, states))
 }
 
 fn point(o: &relays::Outcome, stage: usize) -> TimelinePoint {

@@ -9,7 +9,7 @@ use grid_model::io::dyr::read_dyr;
 use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
 use policy_switch::{
-    run_experiments, switch, Exogenous, MdpConfig, SwitchConfig, World, WorldSpec,
+    replay_states, run_experiments, switch, Exogenous, MdpConfig, SwitchConfig, World, WorldSpec,
 };
 use ras_policies::{build_policies, IslandingLevels, IslandingOptions};
 
@@ -191,4 +191,48 @@ fn switching_from_known_rollouts_is_the_simulated_switching_run() {
     assert_eq!(a.path, b.path);
     assert_eq!(a.value.to_bits(), b.value.to_bits());
     assert_eq!(a.stages, b.stages);
+}
+
+#[test]
+fn replayed_network_states_show_the_contingency_and_the_islands() {
+    let world = world(MdpConfig::default());
+    let mut w = world.worker().unwrap();
+    let s0 = world.initial_state(&mut w).unwrap().unwrap();
+    let path = [Some(0), Some(0), Some(0)];
+    let (_, states) = replay_states(&world, &s0, &path, true).unwrap();
+    assert_eq!(
+        states.len(),
+        4,
+        "the first dispatch and the end of every stage"
+    );
+    let case = world.case();
+    for st in &states {
+        assert_eq!(st.bus_island.len(), case.buses.len());
+        assert_eq!(st.branch_on.len(), case.branches.len());
+        assert_eq!(st.generator_on.len(), case.generators.len());
+        assert_eq!(st.load_served.len(), case.loads.len());
+    }
+    let first = &states[0];
+    assert_eq!(first.t, s0.outcome.t);
+    let open: Vec<String> = case
+        .branches
+        .iter()
+        .zip(&first.branch_on)
+        .filter(|(_, on)| !**on)
+        .map(|(b, _)| format!("{}-{}", case.buses[b.from].number, case.buses[b.to].number))
+        .collect();
+    assert!(
+        open.contains(&"19-20".to_string()) && open.contains(&"2-25".to_string()),
+        "{open:?}"
+    );
+    let out = (0..case.buses.len())
+        .filter(|&b| first.out_of_band(b))
+        .count();
+    assert_eq!(out, s0.outcome.buses_out_of_band);
+    let islands: std::collections::BTreeSet<u32> =
+        states[1].bus_island.iter().flatten().copied().collect();
+    assert!(
+        islands.len() >= 2,
+        "islanding splits the network: {islands:?}"
+    );
 }
