@@ -23,7 +23,7 @@ pub mod settings;
 
 pub use error::RelayError;
 pub use events::{Event, EventKind};
-pub use limits::{n1_limits, LineLimits};
+pub use limits::{n1_limits, n1_limits_observed, LineLimits};
 pub use outcome::Outcome;
 pub use protection::{run_with_protection, Protection, ProtectionState, RunEnd};
 pub use relay::{Relay, RelayKind, Trip, TripTarget};

@@ -78,6 +78,17 @@ fn mva(
 /// Computes the N-1-secure limits of `case` (outages solved in parallel with rayon, each
 /// from the base solution with the base case's symbolic work: [`OutageSolver`]).
 pub fn n1_limits(case: &Case, margin: f64, opts: &PfOptions) -> Result<LineLimits, RelayError> {
+    n1_limits_observed(case, margin, opts, &|_, _| {})
+}
+
+/// [`n1_limits`], calling `progress(done, total)` after every outage studied (from the
+/// worker threads, in completion order).
+pub fn n1_limits_observed(
+    case: &Case,
+    margin: f64,
+    opts: &PfOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<LineLimits, RelayError> {
     if !(margin.is_finite() && margin >= 0.0) {
         return Err(RelayError::Limits(format!("margin {margin} must be >= 0")));
     }
@@ -89,17 +100,26 @@ pub fn n1_limits(case: &Case, margin: f64, opts: &PfOptions) -> Result<LineLimit
     })?;
     let base = mva(case, &solver, None, &solver.base().solution);
     let candidates: Vec<usize> = (0..n_br).filter(|&k| ybus.branch_status(k)).collect();
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let total = candidates.len();
     // Per outage: Ok(flows), Err(true) = islanding, Err(false) = diverged.
     let results: Vec<Result<Vec<f64>, bool>> = candidates
         .par_iter()
         .map_init(
             || solver.clone(),
             |s, &k| {
-                if s.splits(k).map_err(|_| false)? {
-                    return Err(true);
-                }
-                let report = s.solve_without(k).map_err(|_| false)?;
-                Ok(mva(case, s, Some(k), &report.solution))
+                let r = (|| {
+                    if s.splits(k).map_err(|_| false)? {
+                        return Err(true);
+                    }
+                    let report = s.solve_without(k).map_err(|_| false)?;
+                    Ok(mva(case, s, Some(k), &report.solution))
+                })();
+                progress(
+                    done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                    total,
+                );
+                r
             },
         )
         .collect();
