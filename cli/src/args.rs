@@ -36,6 +36,8 @@ pub enum Command {
     Report(ReportArgs),
     /// Write plausible GENROU + exciter + governor DYR data for a static case.
     SynthDyr(SynthDyrArgs),
+    /// Draw the network (SVG or PNG), as given or at a recorded state of `reproduce`/`switch`.
+    Draw(DrawArgs),
 }
 
 /// Arguments of `gridswitch simulate`.
@@ -396,6 +398,40 @@ pub struct SweepArgs {
     /// Engine settings.
     #[command(flatten)]
     pub engine: EngineArgs,
+}
+
+/// Arguments of `gridswitch draw`.
+#[derive(Debug, clap::Args)]
+pub struct DrawArgs {
+    /// Case file (PSS/E `.raw` or MATPOWER `.m`).
+    pub case: PathBuf,
+    /// Dynamic data (PSS/E `.dyr`): names each generator's machine model in the tooltips.
+    #[arg(long)]
+    pub dyr: Option<PathBuf>,
+    /// `results.json` of `reproduce` or `switch`: draw a recorded network state.
+    #[arg(long)]
+    pub state: Option<PathBuf>,
+    /// Stage of the switching path to draw: 0 is the first dispatch, K the end of stage K.
+    #[arg(long)]
+    pub stage: Option<usize>,
+    /// Draw the final state of this Table 2 sequence (1-based) instead of a stage.
+    #[arg(long, conflicts_with = "stage")]
+    pub sequence: Option<usize>,
+    /// Operating point of a `reproduce` results file (`nominal`, `stressed`).
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Bus positions, CSV with a `bus,x,y` header (default: a seeded graph layout).
+    #[arg(long)]
+    pub coords: Option<PathBuf>,
+    /// Seed of the graph layout.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Title (default: the case name and the state drawn).
+    #[arg(long)]
+    pub title: Option<String>,
+    /// Output picture: `.svg` or `.png`.
+    #[arg(long)]
+    pub out: PathBuf,
 }
 
 /// `UPDATE[,RESIDUAL]` → (update, residual); the residual tolerance defaults to 100 × update.

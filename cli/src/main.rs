@@ -3,8 +3,10 @@
 mod args;
 mod cmd;
 mod engine;
+mod netdraw;
 mod output;
 mod plot;
+mod svg;
 
 use std::process::ExitCode;
 
@@ -32,6 +34,7 @@ fn main() -> ExitCode {
         Command::Merge(a) => cmd::merge::run(&a),
         Command::Report(a) => cmd::report::run(&a),
         Command::SynthDyr(a) => cmd::synth_dyr::run(&a),
+        Command::Draw(a) => cmd::draw::run(&a),
     };
     match result {
         Ok(cmd::Outcome::Success) => ExitCode::SUCCESS,

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod draw;
 pub mod islands;
 pub mod merge;
 pub mod n1_limits;
