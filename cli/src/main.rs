@@ -3,9 +3,11 @@
 mod args;
 mod cmd;
 mod engine;
+mod html;
 mod netdraw;
 mod output;
 mod plot;
+mod progress;
 mod svg;
 
 use std::process::ExitCode;

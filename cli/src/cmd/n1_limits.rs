@@ -7,11 +7,20 @@ use grid_model::powerflow::PfOptions;
 
 use super::Outcome;
 use crate::args::N1LimitsArgs;
+use crate::progress::Progress;
 
 /// Runs the command.
 pub fn run(a: &N1LimitsArgs) -> anyhow::Result<Outcome> {
     let case = read_case(&a.case).with_context(|| format!("reading {}", a.case.display()))?;
-    let limits = relays::n1_limits(&case, a.margin, &PfOptions::default())?;
+    let meter = Progress::new(case.branches.len(), "outages");
+    let limits =
+        relays::n1_limits_observed(&case, a.margin, &PfOptions::default(), &|n, total| {
+            if n == 1 {
+                meter.set_total(total);
+            }
+            meter.set_done(n, "");
+        })?;
+    meter.finish();
     limits.write(&a.out)?;
     println!(
         "{}: {} outages studied, {} skipped (islanding), {} skipped (power flow failed)",

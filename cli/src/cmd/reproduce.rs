@@ -11,16 +11,23 @@ use grid_model::dynamics::trajectory::Trajectory;
 use grid_model::io::dyr::{parse_dyr, read_dyr, DynamicData};
 use grid_model::io::psse_raw::parse_raw;
 use grid_model::io::read_case;
+use grid_model::network::Layout;
 use grid_model::Case;
 use policy_switch::{
-    replay, rollout, run_experiments, MdpState, OperatingPoint, Report, SwitchConfig, ValueKind,
-    World,
+    replay, replay_states, rollout, run_experiments, MdpState, NetworkState, OperatingPoint,
+    Report, SwitchConfig, ValueKind, World,
 };
 
 use super::Outcome;
 use crate::args::{EngineArgs, ReproduceArgs, SwitchArgs};
 use crate::engine::{progress, single_load_scale, Common, OpNoise};
+use crate::netdraw::{self, Diagram};
 use crate::plot::{save, Panel, TrajectoryFigure};
+use crate::progress::Progress;
+
+/// Table 2 sequences drawn one picture each at most (`switch` with a large policy set
+/// draws none).
+const SEQUENCE_PICTURES: usize = 16;
 
 /// The paper's IEEE 39 data (GENROU + IEEET1 + IEEEG2), embedded.
 const PAPER_RAW: &str = include_str!("../../../cases/ieee39/ieee39_paper.raw");
@@ -57,6 +64,10 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
     let common = Common::new(&case, "I,LS", &args.engine, t0)?;
     let cfg = switch_config(&args.engine);
     let nominal_scale = single_load_scale(&args.engine)?;
+    let layout = Layout::graph(&case, &Default::default())?;
+    // Nominal point, the stress grid (at most), stressed point, report.
+    let meter = Progress::new(STRESS_GRID.count() + 3, "steps");
+    let note = |msg: &str| meter.note(&format!("[{:7.2} s] {msg}", t0.elapsed().as_secs_f64()));
     let run = |name, load_scale| -> anyhow::Result<Scenario> {
         scenario(
             &common,
@@ -71,11 +82,18 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
         )
     };
     let mut scenarios = vec![run("nominal", nominal_scale)?];
-    progress("nominal point done; searching the stressed point", t0);
-    let search = stress_search(&common, &case, &dyn_data, &contingency)?;
+    meter.inc("nominal point");
+    note("nominal point done; searching the stressed point");
+    let search = stress_search(&common, &case, &dyn_data, &contingency, &meter)?;
+    meter.set_total(search.tried.len() + 3);
     if let Some(l) = search.found {
         scenarios.push(run("stressed", l)?);
     }
+    meter.inc("stressed point");
+    let settings = settings_markdown(&args.engine, &[("contingency", PAPER_N2.join(", "))]);
+    write_reproduction(&scenarios, &search, &layout, &settings, &out)?;
+    meter.inc("report");
+    meter.finish();
     for sc in &scenarios {
         println!(
             "\n== {} operating point (load scale {:.2}) ==",
@@ -89,7 +107,6 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
         }
     }
     println!("\n{}", search.summary());
-    write_reproduction(&scenarios, &search, &out)?;
     progress(&format!("report written to {}", out.display()), t0);
     Ok(Outcome::Success)
 }
@@ -132,12 +149,24 @@ pub fn run_switch(args: &SwitchArgs) -> anyhow::Result<Outcome> {
     progress("experiments done", t0);
     print_tables(report);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let layout = netdraw::layout_for(&case, None, 1)?;
     let mut md = String::from("# gridswitch policy-switching report\n\n");
-    md.push_str(&write_scenario(&sc.world, s0, report, &out, "")?);
-    std::fs::write(out.join("report.md"), md)?;
+    let (section, network) = write_scenario(&sc.world, s0, report, &layout, &out, "", "")?;
+    md.push_str(&section);
+    let events: Vec<String> = args.event.iter().map(ToString::to_string).collect();
+    md.push_str(&settings_markdown(
+        &args.engine,
+        &[
+            ("case", args.case.display().to_string()),
+            ("dynamic data", args.dyr.display().to_string()),
+            ("policies", args.policies.clone()),
+            ("contingency", events.join("; ")),
+        ],
+    ));
+    write_reports(&out, "gridswitch policy-switching report", &md)?;
     std::fs::write(
         out.join("results.json"),
-        serde_json::to_string_pretty(&ResultsJson::of(report))? + "\n",
+        serde_json::to_string_pretty(&ResultsJson::of(report, Some(&network)))? + "\n",
     )?;
     if args.enumerate {
         let json = serde_json::json!({
@@ -236,6 +265,7 @@ fn stress_search(
     case: &Case,
     dyn_data: &DynamicData,
     contingency: &[EventSpec],
+    meter: &Progress,
 ) -> anyhow::Result<StressSearch> {
     let mut search = StressSearch {
         tried: Vec::new(),
@@ -243,6 +273,7 @@ fn stress_search(
     };
     for k in STRESS_GRID {
         let load_scale = f64::from(k) / 100.0;
+        meter.inc(&format!("stress search at load scale {load_scale:.2}"));
         let point = OperatingPoint {
             load_scale,
             op_sample: None,
@@ -362,10 +393,22 @@ struct ResultsJson<'a> {
     #[serde(flatten)]
     report: &'a Report,
     decisions: Vec<&'a policy_switch::DecisionRecord>,
+    /// Network states for drawing (absent in files of earlier versions).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    network: Option<&'a NetworkJson>,
+}
+
+/// The network states of one operating point: `path[0]` at the first dispatch and
+/// `path[k]` at the end of stage k of the switching path; `sequences[n]` at the end of
+/// Table 2 sequence n + 1.
+#[derive(serde::Serialize, Default)]
+struct NetworkJson {
+    path: Vec<NetworkState>,
+    sequences: Vec<NetworkState>,
 }
 
 impl<'a> ResultsJson<'a> {
-    fn of(report: &'a Report) -> Self {
+    fn of(report: &'a Report, network: Option<&'a NetworkJson>) -> Self {
         let n = report
             .experiments
             .iter()
@@ -378,6 +421,7 @@ impl<'a> ResultsJson<'a> {
             decisions: whole
                 .map(|e| e.run.decisions.iter().collect())
                 .unwrap_or_default(),
+            network,
         }
     }
 }
@@ -414,20 +458,67 @@ const STRESS_CRITERION: &str = "the smallest load scale on a 0.01 grid in [1.00,
 fn write_reproduction(
     scenarios: &[Scenario],
     search: &StressSearch,
+    layout: &Layout,
+    settings: &str,
     out: &Path,
 ) -> anyhow::Result<()> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut md = String::from("# gridswitch reproduction report\n\n");
+    md.push_str(
+        "The paper's N-2 (branches 19–20 and 2–25 opened at 1 s) on the embedded IEEE 39 data, \
+         at two operating points. Every experiment and every enumerated sequence runs to the \
+         horizon: where the band holds at a dispatch time no RAS acts (`**`, recorded `none`) \
+         but the stage is still simulated under protection.\n\n",
+    );
+    let mut networks: Vec<Option<NetworkJson>> = Vec::new();
+    for sc in scenarios {
+        md.push_str(&format!(
+            "## {} operating point (load scale {:.2})\n\n",
+            capitalised(sc.name),
+            sc.load_scale
+        ));
+        if sc.name == "stressed" {
+            md.push_str(&format!("Criterion: {STRESS_CRITERION}.\n\n"));
+            md.push_str(&stress_table(search));
+        }
+        match (&sc.report, &sc.s0) {
+            (Some(r), Some(s0)) => {
+                let (prefix, label) = if sc.name == "nominal" {
+                    ("", "")
+                } else {
+                    ("stressed_", "Stressed point: ")
+                };
+                let (section, net) = write_scenario(&sc.world, s0, r, layout, out, prefix, label)?;
+                md.push_str(&section);
+                networks.push(Some(net));
+            }
+            _ => {
+                md.push_str(
+                    "The band 0.9–1.12 pu holds after the contingency: no remedial action is needed.\n\n",
+                );
+                networks.push(None);
+            }
+        }
+    }
+    if search.found.is_none() {
+        md.push_str("## Stressed operating point\n\n");
+        md.push_str(&format!("Criterion: {STRESS_CRITERION}.\n\n"));
+        md.push_str(&stress_table(search));
+        md.push_str(&format!("{}\n", search.summary()));
+    }
+    md.push_str(settings);
     let json = ReproductionJson {
         nominal: scenarios
             .first()
             .and_then(|s| s.report.as_ref())
-            .map(ResultsJson::of),
+            .map(|r| ResultsJson::of(r, networks.first().and_then(Option::as_ref))),
         scenarios: scenarios
             .iter()
-            .map(|s| ScenarioJson {
+            .zip(&networks)
+            .map(|(s, net)| ScenarioJson {
                 name: s.name,
                 load_scale: s.load_scale,
-                results: s.report.as_ref().map(ResultsJson::of),
+                results: s.report.as_ref().map(|r| ResultsJson::of(r, net.as_ref())),
             })
             .collect(),
         stress_search: StressJson {
@@ -444,41 +535,62 @@ fn write_reproduction(
         out.join("results.json"),
         serde_json::to_string_pretty(&json)? + "\n",
     )?;
-    let mut md = String::from("# gridswitch reproduction report\n\n");
-    md.push_str(
-        "The paper's N-2 (branches 19–20 and 2–25 opened at 1 s) on the embedded IEEE 39 data, \
-         at two operating points. Every experiment and every enumerated sequence runs to the \
-         horizon: where the band holds at a dispatch time no RAS acts (`**`, recorded `none`) \
-         but the stage is still simulated under protection.\n\n",
-    );
-    for sc in scenarios {
-        md.push_str(&format!(
-            "## {} operating point (load scale {:.2})\n\n",
-            capitalised(sc.name),
-            sc.load_scale
-        ));
-        if sc.name == "stressed" {
-            md.push_str(&format!("Criterion: {STRESS_CRITERION}.\n\n"));
-            md.push_str(&stress_table(search));
-        }
-        match (&sc.report, &sc.s0) {
-            (Some(r), Some(s0)) => {
-                let prefix = if sc.name == "nominal" { "" } else { "stressed_" };
-                md.push_str(&write_scenario(&sc.world, s0, r, out, prefix)?);
-            }
-            _ => md.push_str(
-                "The band 0.9–1.12 pu holds after the contingency: no remedial action is needed.\n\n",
-            ),
-        }
-    }
-    if search.found.is_none() {
-        md.push_str("## Stressed operating point\n\n");
-        md.push_str(&format!("Criterion: {STRESS_CRITERION}.\n\n"));
-        md.push_str(&stress_table(search));
-        md.push_str(&format!("{}\n", search.summary()));
-    }
+    write_reports(out, "gridswitch reproduction report", &md)
+}
+
+/// Writes `report.md` and the self-contained `report.html` made from it.
+fn write_reports(out: &Path, title: &str, md: &str) -> anyhow::Result<()> {
     std::fs::write(out.join("report.md"), md)?;
+    let html = crate::html::from_markdown(title, md, out)?;
+    std::fs::write(out.join("report.html"), html)?;
     Ok(())
+}
+
+/// The settings a run used, as a Markdown section.
+fn settings_markdown(e: &EngineArgs, extra: &[(&str, String)]) -> String {
+    let mut rows: Vec<(&str, String)> = extra.to_vec();
+    rows.extend([
+        ("value", format!("{:?}", e.value).to_lowercase()),
+        ("rollouts per policy and decision", e.rollouts.to_string()),
+        ("rollout budget", e.budget.to_string()),
+        ("seed", e.seed.to_string()),
+        (
+            "load noise (relative σ per stage)",
+            e.load_noise.to_string(),
+        ),
+        ("dispatch interval [s]", e.dispatch.to_string()),
+        ("stages", e.stages.to_string()),
+        ("N-1 limit margin", e.margin.to_string()),
+        (
+            "L_total [MVA]",
+            e.l_total
+                .map_or("the case's total load".into(), |l| l.to_string()),
+        ),
+        (
+            "relay settings",
+            e.relays
+                .as_ref()
+                .map_or("the documented defaults (docs/relays.md)".into(), |p| {
+                    p.display().to_string()
+                }),
+        ),
+        ("load scale", e.load_scale.clone()),
+        (
+            "line limits",
+            e.limits
+                .as_ref()
+                .map_or("N-1 limits of the case plus the margin".into(), |p| {
+                    p.display().to_string()
+                }),
+        ),
+        ("gridswitch version", env!("CARGO_PKG_VERSION").to_string()),
+    ]);
+    let mut s = String::from("\n## Settings\n\n| Setting | Value |\n|---|---|\n");
+    for (k, v) in rows {
+        s.push_str(&format!("| {k} | {} |\n", v.replace('|', "\\|")));
+    }
+    s.push('\n');
+    s
 }
 
 fn capitalised(s: &str) -> String {
@@ -497,15 +609,18 @@ fn stress_table(search: &StressSearch) -> String {
     s
 }
 
-/// Writes the plots of one operating point (file names start with `prefix`) and returns
-/// its Markdown section: Tables 1 and 2 and the plots.
+/// Writes the plots and network pictures of one operating point (file names start with
+/// `prefix`, titles with `label`) and returns its Markdown section (Tables 1 and 2, the
+/// plots, the pictures) and the network states drawn.
 fn write_scenario(
     world: &World,
     s0: &MdpState,
     report: &Report,
+    layout: &Layout,
     out: &Path,
     prefix: &str,
-) -> anyhow::Result<String> {
+    label: &str,
+) -> anyhow::Result<(String, NetworkJson)> {
     let names: Vec<String> = world.policies().iter().map(|p| p.name()).collect();
     let mut md = markdown(report);
     for (k, e) in report.experiments.iter().enumerate() {
@@ -571,7 +686,64 @@ fn write_scenario(
         }
     }
     md.push('\n');
-    Ok(md)
+    let index = |p: &String| names.iter().position(|n| n == p);
+    let picture = |st: &NetworkState, title: &str, file: &str, md: &mut String| {
+        let d = Diagram {
+            case: world.case(),
+            layout,
+            state: Some(st),
+            title,
+            machine_models: None,
+        };
+        md.push_str(&format!("![{title}]({file})\n\n"));
+        netdraw::draw(&d).save(&out.join(file))
+    };
+    let mut network = NetworkJson::default();
+    if let Some(e) = whole {
+        let path: Vec<Option<usize>> = e.path.iter().map(index).collect();
+        network.path = replay_states(world, s0, &path, true)?.1;
+        md.push_str(
+            "### Network at each stage of the switching path\n\n\
+             Colour: island; grey: de-energised; red (purple) ring: below (above) the band; \
+             dashed: open branch; squares: generation, triangles: demand (area ∝ MW, hollow part shed).\n\n",
+        );
+        for (k, st) in network.path.iter().enumerate() {
+            let what = match k {
+                0 => format!("first dispatch, t = {:.1} s", st.t),
+                k => format!("after stage {k} ({}), t = {:.1} s", e.path[k - 1], st.t),
+            };
+            let title = capitalised(&format!("{label}switching path, {what}"));
+            picture(
+                st,
+                &title,
+                &format!("{prefix}network_stage{k}.svg"),
+                &mut md,
+            )?;
+        }
+    }
+    if !report.enumeration.is_empty() && report.enumeration.len() <= SEQUENCE_PICTURES {
+        md.push_str("### Final state of every Table 2 sequence\n\n");
+        for (n, seq) in report.enumeration.iter().enumerate() {
+            let path: Vec<Option<usize>> = seq.sequence.iter().map(index).collect();
+            let states = replay_states(world, s0, &path, true)?.1;
+            let Some(last) = states.last() else { continue };
+            let title = format!(
+                "{label}Sequence {} {} (V = {:.3}), t = {:.1} s",
+                n + 1,
+                seq.sequence.join("-"),
+                seq.value,
+                last.t
+            );
+            picture(
+                last,
+                &title,
+                &format!("{prefix}network_seq{}.svg", n + 1),
+                &mut md,
+            )?;
+            network.sequences.push(last.clone());
+        }
+    }
+    Ok((md, network))
 }
 
 fn markdown(r: &Report) -> String {
