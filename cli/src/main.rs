@@ -9,6 +9,7 @@ mod output;
 mod plot;
 mod progress;
 mod svg;
+mod sweepmap;
 
 use std::process::ExitCode;
 

@@ -17,6 +17,7 @@ use policy_switch::{
 use super::Outcome;
 use crate::args::ReportArgs;
 use crate::plot::{save, BarPanel, GroupedBars, Histograms, MarkedLine};
+use crate::sweepmap;
 
 /// Two values within this are a tie.
 const TIE: f64 = 1e-9;
@@ -62,10 +63,96 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
         md.push_str(&budget_section(&records, &base, path)?);
     }
     plots(&records, &summary, &args.out, &mut md)?;
+    maps(&records, &summary, &args.out, &mut md)?;
     let md_path = args.out.join("report.md");
     std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
+    let html = crate::html::from_markdown("Sweep report", &md, &args.out)?;
+    let html_path = args.out.join("report.html");
+    std::fs::write(&html_path, html).with_context(|| format!("writing {}", html_path.display()))?;
     print!("{md}");
     Ok(Outcome::Success)
+}
+
+/// The sweep maps (SVG): N-2 matrices per load level, the gain against the load level and
+/// the share of outcomes per policy set.
+fn maps(
+    records: &[SweepRecord],
+    summary: &GainSummary,
+    out: &Path,
+    md: &mut String,
+) -> anyhow::Result<()> {
+    md.push_str("## Sweep maps\n\n");
+    let levels = &summary.by_load_scale;
+    let mut skipped = 0;
+    for g in levels {
+        let at: Vec<&SweepRecord> = at_level(records, g.load_scale)
+            .into_iter()
+            .filter(|r| r.op_sample.is_none())
+            .collect();
+        let title = format!("N-2 matrix at load scale λ = {}", scale(g.load_scale));
+        match sweepmap::n2_matrix(&at, &title) {
+            Some(svg) => {
+                let file = format!("n2_matrix_{}.svg", scale(g.load_scale).replace('.', "_"));
+                svg.save(&out.join(&file))?;
+                emit(&file, &title, md);
+            }
+            None => skipped += 1,
+        }
+    }
+    if skipped > 0 {
+        md.push_str(&format!(
+            "No N-2 matrix for {skipped} load level(s): the contingencies are not branch pairs, \
+             or they name more than {} branches.\n\n",
+            sweepmap::MATRIX_BRANCHES
+        ));
+    }
+    let gains: Vec<(f64, Vec<f64>)> = levels
+        .iter()
+        .map(|g| (g.load_scale, gains_at(records, g.load_scale)))
+        .collect();
+    if gains.iter().any(|(_, g)| !g.is_empty()) {
+        sweepmap::gain_by_load(&gains, STRICT_GAIN).save(&out.join("gain_by_load.svg"))?;
+        emit(
+            "gain_by_load.svg",
+            "Gain of switching against the load level",
+            md,
+        );
+    }
+    let several = levels.len() > 1;
+    let mut rows = Vec::new();
+    for g in levels {
+        let at = at_level(records, g.load_scale);
+        let mut by: BTreeMap<String, BTreeMap<&'static str, usize>> = BTreeMap::new();
+        for r in &at {
+            for (k, e) in &r.experiments {
+                *by.entry(k.clone())
+                    .or_default()
+                    .entry(sweepmap::experiment_outcome(r, e))
+                    .or_default() += 1;
+            }
+        }
+        // A contingency that needed nothing (or failed) ran no experiment: it counts for all.
+        for r in at.iter().filter(|r| r.experiments.is_empty()) {
+            for counts in by.values_mut() {
+                *counts
+                    .entry(policy_switch::outcome_key(r.outcome))
+                    .or_default() += 1;
+            }
+        }
+        for (k, counts) in by {
+            let label = if several {
+                format!("λ = {}: {k}", scale(g.load_scale))
+            } else {
+                k
+            };
+            rows.push((label, counts));
+        }
+    }
+    if !rows.is_empty() {
+        sweepmap::outcome_shares(&rows).save(&out.join("outcome_shares.svg"))?;
+        emit("outcome_shares.svg", "Share of outcomes per policy set", md);
+    }
+    Ok(())
 }
 
 /// A load level for tables and plots: two decimals unless it needs more.
