@@ -12,10 +12,14 @@
 //!   installs Slurm if missing, starts a single-node cluster on localhost, runs
 //!   `examples/slurm/sweep.sbatch` as a job array, merges the shards and compares them with
 //!   a single-process sweep (PASS/FAIL); stops the daemons at the end.
+//! - `cargo xtask report-check [--exe PATH] [--out DIR]`: runs `gridswitch reproduce`,
+//!   opens its `report.html` in headless Chromium (installed with apt-get when missing),
+//!   saves a screenshot and fails on a console message or an image that did not load.
 
 #![deny(missing_docs)]
 
 mod bench;
+mod report_check;
 mod runner;
 mod scenarios;
 mod slurm;
@@ -41,6 +45,8 @@ enum Command {
     /// Run a sweep as a Slurm job array on a single-node localhost cluster and compare it
     /// with a single-process sweep.
     SlurmDemo(slurm::SlurmDemoArgs),
+    /// Build the reproduce report and check report.html in headless Chromium.
+    ReportCheck(report_check::ReportCheckArgs),
 }
 
 fn main() -> std::process::ExitCode {
@@ -49,6 +55,7 @@ fn main() -> std::process::ExitCode {
         Command::Bench(a) => bench::run(&a),
         Command::Validate(a) => validate::run(&a),
         Command::SlurmDemo(a) => slurm::run(&a),
+        Command::ReportCheck(a) => report_check::run(&a),
     };
     match result {
         Ok(true) => std::process::ExitCode::SUCCESS,
