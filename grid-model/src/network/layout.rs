@@ -17,6 +17,12 @@ pub enum LayoutError {
     /// The case has no buses.
     #[error("the case has no buses to lay out")]
     Empty,
+    /// The case is too large for the all-pairs layout.
+    #[error("{buses} buses: the graph layout stops at {MAX_BUSES} (give bus coordinates)")]
+    TooLarge {
+        /// Buses in the case.
+        buses: usize,
+    },
     /// A line of the coordinates file is malformed.
     #[error("coordinates line {line}: {message}")]
     Coords {
@@ -66,6 +72,10 @@ impl Default for LayoutOptions {
     }
 }
 
+/// Largest case [`Layout::graph`] lays out (its work and memory grow with the square of
+/// the buses: 50 MB of hop distances here).
+pub const MAX_BUSES: usize = 5000;
+
 /// Unreachable pair in the hop-distance matrix.
 const FAR: u16 = u16::MAX;
 
@@ -78,6 +88,9 @@ impl Layout {
         let n = case.buses.len();
         if n == 0 {
             return Err(LayoutError::Empty);
+        }
+        if n > MAX_BUSES {
+            return Err(LayoutError::TooLarge { buses: n });
         }
         let adj = adjacency(case);
         let dist = hop_distances(&adj);
@@ -482,6 +495,23 @@ mod tests {
                 "{bad:?}"
             );
         }
+    }
+
+    #[test]
+    fn a_case_beyond_the_limit_is_refused_before_any_work() {
+        let mut case = case39();
+        let bus = case.buses[0].clone();
+        case.buses = (0..=MAX_BUSES as u32)
+            .map(|k| crate::Bus {
+                number: k + 1,
+                ..bus.clone()
+            })
+            .collect();
+        case.branches.clear();
+        assert!(matches!(
+            Layout::graph(&case, &LayoutOptions::default()),
+            Err(LayoutError::TooLarge { buses }) if buses == MAX_BUSES + 1
+        ));
     }
 
     #[test]
