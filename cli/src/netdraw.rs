@@ -144,7 +144,7 @@ pub fn draw(d: &Diagram) -> Svg {
         .collect();
     lengths.sort_by(f64::total_cmp);
     let h = lengths.get(lengths.len() / 2).copied().unwrap_or(40.0);
-    let r_bus = (0.16 * h).clamp(1.5, 7.0);
+    let r_bus = (if n > 400 { 0.11 } else { 0.16 } * h).clamp(1.5, 7.0);
     let glyph_max = (0.45 * h).clamp(3.0, 16.0);
     let line_w = (0.05 * h).clamp(0.6, 2.0);
 

@@ -1,7 +1,6 @@
 //! `gridswitch sweep`: policy switching over a list of contingencies (all N-1, all N-2 or
 //! random N-2), one JSON line per contingency, with shards, resume and a progress bar.
 
-use std::io::IsTerminal;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
@@ -9,7 +8,7 @@ use std::time::{Duration, Instant};
 use anyhow::{bail, Context};
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::read_case;
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::ProgressBar;
 use policy_switch::{
     at_points, contingency_list, pending, run_sweep, ContingencySet, JsonlWriter, OperatingPoint,
     OutcomeType, Shard, SweepConfig, SweepRecord, SwitchConfig,
@@ -153,18 +152,8 @@ struct Meter {
 
 impl Meter {
     fn new(total: usize) -> Self {
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = ProgressBar::new(total as u64);
-            let style = ProgressStyle::with_template(
-                "{elapsed_precise} [{bar:40}] {pos}/{len} {per_sec} ETA {eta} {msg}",
-            )
-            .map(|s| s.progress_chars("=> "))
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
-            bar.set_style(style);
-            bar
-        });
         Meter {
-            bar,
+            bar: crate::progress::bar(total),
             total,
             done: AtomicUsize::new(0),
             counts: Mutex::new([0; 6]),
