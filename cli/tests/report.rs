@@ -336,3 +336,35 @@ fn bad_input_fails_with_the_file_named() {
     assert!(!r.status.success());
     assert!(String::from_utf8_lossy(&r.stderr).contains("no records"));
 }
+
+#[test]
+fn report_html_is_self_contained_with_the_sweep_maps() {
+    let results = tmp("maps.jsonl");
+    write_jsonl(&results, &records());
+    let out = tmp("rep-maps");
+    let r = report(&results, &out);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for f in ["gain_by_load.svg", "outcome_shares.svg"] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(md.contains("## Sweep maps"));
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>"));
+    let images = md.matches("![").count();
+    assert_eq!(
+        html.matches("<img ").count() + html.matches("<svg ").count(),
+        images,
+        "every image of report.md is in report.html"
+    );
+    assert_eq!(
+        html.matches("src=\"").count(),
+        html.matches("src=\"data:image/png;base64,").count(),
+        "no image is loaded from a file or the network"
+    );
+    assert_eq!(
+        html.matches("http").count(),
+        html.matches("http://www.w3.org/2000/svg").count(),
+        "nothing but the SVG namespace names a network address"
+    );
+}
