@@ -343,6 +343,10 @@ pub struct ReportArgs {
     /// `--budget uniform`): adds the rollouts saved and the agreement of the decisions.
     #[arg(long)]
     pub baseline: Option<PathBuf>,
+    /// The sweep's case: also draws on the network each branch's share of its contingencies
+    /// that ended not saved or collapsed, and its mean switching gain.
+    #[arg(long)]
+    pub case: Option<PathBuf>,
 }
 
 /// Arguments of `gridswitch synth-dyr`.

@@ -112,38 +112,173 @@ impl View {
     }
 }
 
+/// Left and right margin of a diagram, px.
+const MARGIN: f64 = 30.0;
+
+/// Where the layout lands on the picture.
+struct Frame<'a> {
+    layout: &'a Layout,
+    width: f64,
+    height: f64,
+    scale: f64,
+    x0: f64,
+    y1: f64,
+    offset: f64,
+    /// Median branch length on screen, px: sets the size of everything else.
+    spacing: f64,
+}
+
+impl<'a> Frame<'a> {
+    const TOP: f64 = 64.0;
+    const BOTTOM: f64 = 56.0;
+
+    fn new(case: &Case, layout: &'a Layout) -> Frame<'a> {
+        let n = case.buses.len();
+        let [x0, y0, x1, y1] = layout.bounds();
+        let (span_x, span_y) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
+        let width: f64 = if n > 400 { 1400.0 } else { 960.0 };
+        let scale = (width - 2.0 * MARGIN) / span_x;
+        let height = (span_y * scale + Self::TOP + Self::BOTTOM).clamp(420.0, 1600.0);
+        let scale = scale.min((height - Self::TOP - Self::BOTTOM) / span_y);
+        let mut f = Frame {
+            layout,
+            width,
+            height,
+            scale,
+            x0,
+            y1,
+            offset: (width - 2.0 * MARGIN - span_x * scale) / 2.0,
+            spacing: 40.0,
+        };
+        let mut lengths: Vec<f64> = case
+            .branches
+            .iter()
+            .filter(|br| br.from < n && br.to < n && br.from != br.to)
+            .map(|br| {
+                let (a, b) = (f.px(br.from), f.px(br.to));
+                (a[0] - b[0]).hypot(a[1] - b[1])
+            })
+            .collect();
+        lengths.sort_by(f64::total_cmp);
+        f.spacing = lengths.get(lengths.len() / 2).copied().unwrap_or(40.0);
+        f
+    }
+
+    fn px(&self, b: usize) -> [f64; 2] {
+        let p = self.layout.pos[b];
+        [
+            MARGIN + (p[0] - self.x0) * self.scale + self.offset,
+            Self::TOP + (self.y1 - p[1]) * self.scale,
+        ]
+    }
+}
+
+/// A per-branch quantity on the network: branches with a value drawn from light to `high`
+/// (and thicker) by value / max, the others thin and grey; buses small and neutral.
+pub fn branch_map(
+    case: &Case,
+    layout: &Layout,
+    title: &str,
+    subtitle: &str,
+    value: &[Option<f64>],
+    high: Rgb,
+) -> Svg {
+    let n = case.buses.len();
+    let frame = Frame::new(case, layout);
+    let h = frame.spacing;
+    let mut svg = Svg::new(frame.width, frame.height);
+    let vmax = value.iter().flatten().fold(0.0f64, |a, &b| a.max(b));
+    let w = (0.05 * h).clamp(0.6, 2.0);
+    let mut order: Vec<usize> = (0..case.branches.len().min(value.len())).collect();
+    // Highest values last, on top.
+    order.sort_by(|&a, &b| {
+        value[a]
+            .unwrap_or(-1.0)
+            .total_cmp(&value[b].unwrap_or(-1.0))
+    });
+    for k in order {
+        let br = &case.branches[k];
+        if br.from >= n || br.to >= n {
+            continue;
+        }
+        let id = format!(
+            "{}-{}({})",
+            case.buses[br.from].number,
+            case.buses[br.to].number,
+            br.ckt.trim()
+        );
+        let (style, title) = match value[k] {
+            Some(v) => {
+                let t = if vmax > 0.0 { v / vmax } else { 0.0 };
+                let c = Rgb(230, 230, 230).mix(high, 0.15 + 0.85 * t);
+                (
+                    Style::stroke(c, w * (1.0 + 3.0 * t)),
+                    format!("{id}: {v:.4}"),
+                )
+            }
+            None => (
+                Style::stroke(GREY.mix(Rgb(255, 255, 255), 0.4), w),
+                format!("{id}: no contingency"),
+            ),
+        };
+        svg.line(
+            frame.px(br.from),
+            frame.px(br.to),
+            &style,
+            Meta {
+                class: Some("branch"),
+                title: Some(&title),
+                extra: None,
+            },
+        );
+    }
+    let r = (0.08 * h).clamp(1.0, 4.0);
+    for b in 0..n {
+        let t = format!("bus {}", case.buses[b].number);
+        let extra = format!("data-bus=\"{}\"", case.buses[b].number);
+        svg.circle(
+            frame.px(b),
+            r,
+            &Style::fill(Rgb(90, 90, 90)),
+            Meta {
+                class: Some("bus"),
+                title: Some(&t),
+                extra: Some(&extra),
+            },
+        );
+    }
+    svg.text([MARGIN, 22.0], title, 15.0, Rgb(0, 0, 0), Anchor::Start);
+    svg.text([MARGIN, 42.0], subtitle, 11.5, DARK, Anchor::Start);
+    let y = frame.height - 22.0;
+    for (i, t) in [0.0, 0.5, 1.0].into_iter().enumerate() {
+        let x = MARGIN + 150.0 * i as f64;
+        let c = Rgb(230, 230, 230).mix(high, 0.15 + 0.85 * t);
+        svg.line(
+            [x, y - 4.0],
+            [x + 24.0, y - 4.0],
+            &Style::stroke(c, w * (1.0 + 3.0 * t)),
+            Meta::default(),
+        );
+        svg.text(
+            [x + 30.0, y],
+            &format!("{:.3}", vmax * t),
+            10.5,
+            DARK,
+            Anchor::Start,
+        );
+    }
+    svg
+}
+
 /// Draws `d`: one `circle.bus` per bus, one `line.branch` per branch, glyphs for the MW of
 /// generation and demand at each bus, a summary line and a legend.
 pub fn draw(d: &Diagram) -> Svg {
     let case = d.case;
     let n = case.buses.len();
     let view = View::of(case, d.state);
-    let [x0, y0, x1, y1] = d.layout.bounds();
-    let (span_x, span_y) = ((x1 - x0).max(1e-9), (y1 - y0).max(1e-9));
-    let width: f64 = if n > 400 { 1400.0 } else { 960.0 };
-    let (margin, top, bottom) = (30.0, 64.0, 56.0);
-    let scale = (width - 2.0 * margin) / span_x;
-    let height = (span_y * scale + top + bottom).clamp(420.0, 1600.0);
-    let scale = scale.min((height - top - bottom) / span_y);
-    let px = |b: usize| {
-        let p = d.layout.pos[b];
-        [
-            margin + (p[0] - x0) * scale + (width - 2.0 * margin - span_x * scale) / 2.0,
-            top + (y1 - p[1]) * scale,
-        ]
-    };
-    // Typical branch length on screen sets the size of everything else.
-    let mut lengths: Vec<f64> = case
-        .branches
-        .iter()
-        .filter(|br| br.from < n && br.to < n && br.from != br.to)
-        .map(|br| {
-            let (a, b) = (px(br.from), px(br.to));
-            (a[0] - b[0]).hypot(a[1] - b[1])
-        })
-        .collect();
-    lengths.sort_by(f64::total_cmp);
-    let h = lengths.get(lengths.len() / 2).copied().unwrap_or(40.0);
+    let frame = Frame::new(case, d.layout);
+    let (width, height, margin, h) = (frame.width, frame.height, MARGIN, frame.spacing);
+    let px = |b: usize| frame.px(b);
     let r_bus = (if n > 400 { 0.11 } else { 0.16 } * h).clamp(1.5, 7.0);
     let glyph_max = (0.45 * h).clamp(3.0, 16.0);
     let line_w = (0.05 * h).clamp(0.6, 2.0);

@@ -368,3 +368,42 @@ fn report_html_is_self_contained_with_the_sweep_maps() {
         "nothing but the SVG namespace names a network address"
     );
 }
+
+#[test]
+fn with_the_case_the_branches_are_drawn_on_the_network() {
+    let results = tmp("branches.jsonl");
+    write_jsonl(&results, &records());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/matpower");
+    let out = tmp("rep-branches");
+    let r = gridswitch()
+        .arg("report")
+        .arg(&results)
+        .arg("--out")
+        .arg(&out)
+        .arg("--case")
+        .arg(root.join("case39.m"))
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for f in ["branch_failures.svg", "branch_gain.svg"] {
+        let svg = std::fs::read_to_string(out.join(f)).unwrap();
+        assert_eq!(svg.matches("class=\"branch\"").count(), 46, "{f}");
+        assert_eq!(svg.matches("class=\"bus\"").count(), 39, "{f}");
+    }
+    let failures = std::fs::read_to_string(out.join("branch_failures.svg")).unwrap();
+    assert!(
+        failures.contains("2-3(1): 1.0000"),
+        "2-3 is only in the not-saved record"
+    );
+    let r = gridswitch()
+        .arg("report")
+        .arg(&results)
+        .arg("--out")
+        .arg(&out)
+        .arg("--case")
+        .arg(root.join("case9.m"))
+        .output()
+        .unwrap();
+    assert!(!r.status.success());
+    assert!(String::from_utf8_lossy(&r.stderr).contains("give the sweep's case"));
+}

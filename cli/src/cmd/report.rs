@@ -64,6 +64,9 @@ pub fn run(args: &ReportArgs) -> anyhow::Result<Outcome> {
     }
     plots(&records, &summary, &args.out, &mut md)?;
     maps(&records, &summary, &args.out, &mut md)?;
+    if let Some(case) = &args.case {
+        network_maps(&records, case, &args.out, &mut md)?;
+    }
     let md_path = args.out.join("report.md");
     std::fs::write(&md_path, &md).with_context(|| format!("writing {}", md_path.display()))?;
     let html = crate::html::from_markdown("Sweep report", &md, &args.out)?;
@@ -85,10 +88,10 @@ fn maps(
     let levels = &summary.by_load_scale;
     let mut skipped = 0;
     for g in levels {
-        let at: Vec<&SweepRecord> = at_level(records, g.load_scale)
-            .into_iter()
-            .filter(|r| r.op_sample.is_none())
-            .collect();
+        // One operating point per level: the first sample (or the only point).
+        let level = at_level(records, g.load_scale);
+        let first = level.iter().map(|r| r.op_sample).min().flatten();
+        let at: Vec<&SweepRecord> = level.into_iter().filter(|r| r.op_sample == first).collect();
         let title = format!("N-2 matrix at load scale λ = {}", scale(g.load_scale));
         match sweepmap::n2_matrix(&at, &title) {
             Some(svg) => {
@@ -153,6 +156,90 @@ fn maps(
         emit("outcome_shares.svg", "Share of outcomes per policy set", md);
     }
     Ok(())
+}
+
+/// Per branch of the case, over every record (all load levels pooled): the share of the
+/// contingencies containing it that ended not saved or collapsed, and the mean gain of the
+/// decisions containing it, drawn on the network.
+fn network_maps(
+    records: &[SweepRecord],
+    case_path: &Path,
+    out: &Path,
+    md: &mut String,
+) -> anyhow::Result<()> {
+    let case = grid_model::io::read_case(case_path)
+        .with_context(|| format!("reading {}", case_path.display()))?;
+    let ids: BTreeMap<String, usize> = (0..case.branches.len())
+        .map(|k| (policy_switch::branch_id(&case, k), k))
+        .collect();
+    let nb = case.branches.len();
+    let (mut seen, mut bad, mut gains) = (vec![0usize; nb], vec![0usize; nb], vec![Vec::new(); nb]);
+    let mut unknown = BTreeSet::new();
+    for r in records {
+        let failed = matches!(r.outcome, OutcomeType::NotSaved | OutcomeType::Collapsed);
+        for id in &r.contingency {
+            let Some(&k) = ids.get(id) else {
+                unknown.insert(id.clone());
+                continue;
+            };
+            seen[k] += 1;
+            bad[k] += usize::from(failed);
+            if is_decision(r) {
+                gains[k].push(r.theorem1_gap.unwrap_or(0.0));
+            }
+        }
+    }
+    if !unknown.is_empty() {
+        bail!(
+            "{} branches of the results are not in {} (first: {}): give the sweep's case",
+            unknown.len(),
+            case_path.display(),
+            unknown.iter().next().map_or("", String::as_str)
+        );
+    }
+    let layout = crate::netdraw::layout_for(&case, None, 1)?;
+    let share: Vec<Option<f64>> = (0..nb)
+        .map(|k| (seen[k] > 0).then(|| bad[k] as f64 / seen[k] as f64))
+        .collect();
+    let gain: Vec<Option<f64>> = gains
+        .iter()
+        .map(|g| (!g.is_empty()).then(|| g.iter().sum::<f64>() / g.len() as f64))
+        .collect();
+    md.push_str("## Branches on the network\n\n");
+    let pooled = if summary_levels(records) > 1 {
+        " (all load levels pooled)"
+    } else {
+        ""
+    };
+    for (file, title, sub, values, colour) in [
+        (
+            "branch_failures.svg",
+            format!("Share of each branch's contingencies not saved or collapsed{pooled}"),
+            "thicker and redder: more of the contingencies that trip the branch end not saved or collapsed",
+            &share,
+            crate::svg::Rgb(203, 24, 29),
+        ),
+        (
+            "branch_gain.svg",
+            format!("Mean switching gain of the decisions that trip each branch{pooled}"),
+            "thicker and greener: policy switching gains more over the best single policy",
+            &gain,
+            crate::svg::Rgb(0, 109, 44),
+        ),
+    ] {
+        crate::netdraw::branch_map(&case, &layout, &title, sub, values, colour)
+            .save(&out.join(file))?;
+        emit(file, &title, md);
+    }
+    Ok(())
+}
+
+fn summary_levels(records: &[SweepRecord]) -> usize {
+    records
+        .iter()
+        .map(|r| r.load_scale.to_bits())
+        .collect::<BTreeSet<_>>()
+        .len()
 }
 
 /// A load level for tables and plots: two decimals unless it needs more.
