@@ -62,7 +62,7 @@ pub fn n2_matrix(records: &[&SweepRecord], title: &str) -> Option<Svg> {
         }
     }
     let nb = branches.len();
-    if nb < 2 || nb > MATRIX_BRANCHES {
+    if !(2..=MATRIX_BRANCHES).contains(&nb) {
         return None;
     }
     let at: BTreeMap<&str, usize> = branches.iter().enumerate().map(|(k, b)| (*b, k)).collect();
