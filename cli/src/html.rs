@@ -190,8 +190,8 @@ pub fn escape(s: &str) -> String {
     crate::svg::escape(s)
 }
 
-/// `**bold**`, `*em*`, `` `code` `` and `[text](url)` (links to files beside the report),
-/// on escaped text.
+/// `**bold**`, `` `code` `` and `[text](url)` (links to files beside the report); the rest
+/// is escaped.
 fn inline(s: &str) -> String {
     let mut out = String::new();
     let mut rest = s;
