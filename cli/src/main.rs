@@ -3,9 +3,14 @@
 mod args;
 mod cmd;
 mod engine;
+mod html;
+mod netdraw;
 mod output;
 mod plot;
 mod results_parquet;
+mod progress;
+mod svg;
+mod sweepmap;
 
 use std::process::ExitCode;
 
@@ -33,6 +38,7 @@ fn main() -> ExitCode {
         Command::Merge(a) => cmd::merge::run(&a),
         Command::Report(a) => cmd::report::run(&a),
         Command::SynthDyr(a) => cmd::synth_dyr::run(&a),
+        Command::Draw(a) => cmd::draw::run(&a),
     };
     match result {
         Ok(cmd::Outcome::Success) => ExitCode::SUCCESS,
