@@ -2,7 +2,12 @@
 //! per-load Monte-Carlo factors) and the change in demand re-dispatched over the in-service
 //! units in proportion to their headroom to PMAX (footroom to PMIN when demand falls). The
 //! result is a new steady-state case: solve its power flow and initialise the dynamics from
-//! it as for any case.
+//! it as for any case. The renewable-share transform ([`renewable`]) changes the dynamic data
+//! instead: synchronous units become converter plants with the same power flow.
+
+pub mod renewable;
+
+pub use renewable::{at_renewable_share, converter_share, ConvertedUnit, RenewableShare};
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -45,6 +50,23 @@ pub enum OperatingPointError {
         /// `PMAX` or `PMIN`.
         limit: &'static str,
     },
+    /// A renewable share outside [0, 1].
+    #[error("renewable share {0} must be a fraction in [0, 1]")]
+    BadShare(f64),
+    /// More converter share asked for than converting every eligible unit gives.
+    #[error(
+        "renewable share {asked} cannot be reached: converting every eligible synchronous \
+         unit (in service, 0 < PG ≤ MBASE, not at the slack bus) gives {max:.4}"
+    )]
+    ShareUnreachable {
+        /// Share asked for.
+        asked: f64,
+        /// The largest reachable share.
+        max: f64,
+    },
+    /// No in-service unit produces active power.
+    #[error("no in-service generator with P > 0: no generation to take a share of")]
+    NoGeneration,
 }
 
 /// `case` with every load's P and Q (all of its constant-power, -current and -admittance

@@ -110,6 +110,67 @@ pub struct DynamicData {
 }
 
 impl DynamicData {
+    /// Dynamic data holding `records` (in this order), with the summary and one warning per
+    /// unsupported model, as the parser makes them.
+    pub fn from_records(records: Vec<DyrRecord>) -> DynamicData {
+        let mut unsupported: BTreeMap<String, Vec<(usize, PathBuf)>> = BTreeMap::new();
+        for r in records.iter().filter(|r| !r.supported) {
+            unsupported
+                .entry(r.model.clone())
+                .or_default()
+                .push((r.line, r.file.clone()));
+        }
+        let mut data = DynamicData {
+            records,
+            ..Default::default()
+        };
+        for (model, at) in unsupported {
+            let lines: Vec<usize> = at.iter().map(|(l, _)| *l).collect();
+            let mut list = lines
+                .iter()
+                .take(10)
+                .map(|l| l.to_string())
+                .collect::<Vec<_>>()
+                .join(", ");
+            if lines.len() > 10 {
+                list.push_str(", …");
+            }
+            data.warnings.push(format!(
+                "{} records of model {model} not supported: listed in {} lines {list}",
+                lines.len(),
+                at[0].1.display()
+            ));
+            data.unsupported.push(UnsupportedSummary {
+                model,
+                count: lines.len(),
+                lines,
+            });
+        }
+        data
+    }
+
+    /// The records as DYR text, one record a line (`IBUS 'MODEL' ID values /`, the ID quoted when blank or spaced), in record
+    /// order; REPCA1's branch circuit (ICON 4) is written quoted, as PSS/E reads it.
+    pub fn to_dyr(&self) -> String {
+        let mut out = String::new();
+        for r in &self.records {
+            if r.id.is_empty() || r.id.contains(char::is_whitespace) {
+                out.push_str(&format!("{} '{}' '{}'", r.bus, r.model, r.id));
+            } else {
+                out.push_str(&format!("{} '{}' {}", r.bus, r.model, r.id));
+            }
+            for (k, v) in r.values.iter().enumerate() {
+                if r.model == "REPCA1" && k == 3 {
+                    out.push_str(&format!(" '{v}'"));
+                } else {
+                    out.push_str(&format!(" {v}"));
+                }
+            }
+            out.push_str(" /\n");
+        }
+        out
+    }
+
     /// Supported records of `model` (upper case).
     pub fn of_model<'a>(&'a self, model: &'a str) -> impl Iterator<Item = &'a DyrRecord> + 'a {
         self.records
@@ -205,7 +266,6 @@ fn err(
 pub fn parse_dyr(text: &str, file: &Path, case: &Case) -> Result<DynamicData, ParseError> {
     let toks = tokens(text);
     let mut data = DynamicData::default();
-    let mut unsupported: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     let mut i = 0;
     while i < toks.len() {
         // A stray `/` (empty record) is ignored.
@@ -230,37 +290,10 @@ pub fn parse_dyr(text: &str, file: &Path, case: &Case) -> Result<DynamicData, Pa
                 )
             })?;
         let rec = record(&toks[i..end], file, case)?;
-        if !rec.supported {
-            unsupported
-                .entry(rec.model.clone())
-                .or_default()
-                .push(rec.line);
-        }
         data.records.push(rec);
         i = end + 1;
     }
-    for (model, lines) in unsupported {
-        let mut list = lines
-            .iter()
-            .take(10)
-            .map(|l| l.to_string())
-            .collect::<Vec<_>>()
-            .join(", ");
-        if lines.len() > 10 {
-            list.push_str(", …");
-        }
-        data.warnings.push(format!(
-            "{} records of model {model} not supported: listed in {} lines {list}",
-            lines.len(),
-            file.display()
-        ));
-        data.unsupported.push(UnsupportedSummary {
-            model,
-            count: lines.len(),
-            lines,
-        });
-    }
-    Ok(data)
+    Ok(DynamicData::from_records(data.records))
 }
 
 /// One record from its tokens (without the `/`).
