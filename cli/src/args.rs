@@ -107,6 +107,11 @@ pub struct SimulateArgs {
     /// to each unit's headroom to PMAX, the power flow re-solved before initialising.
     #[arg(long, default_value_t = 1.0)]
     pub load_scale: f64,
+    /// Converter share s ∈ [0, 1]: synchronous units replaced by REGCA1 + REECA1 + REPCA1
+    /// plants of the same rating and power flow until s of the online MW is converter-based
+    /// (docs/sweeps.md, "Renewable share").
+    #[arg(long, default_value_t = 0.0)]
+    pub renewable_share: f64,
 }
 
 /// Swing-equation form.
@@ -228,6 +233,11 @@ pub struct EngineArgs {
     /// re-solved (with Q limits where the case needs them). `sweep` takes a comma list.
     #[arg(long, default_value = "1.0")]
     pub load_scale: String,
+    /// Converter share s ∈ [0, 1]: synchronous units replaced by REGCA1 + REECA1 + REPCA1
+    /// plants of the same rating and power flow until s of the online MW is converter-based
+    /// (docs/sweeps.md, "Renewable share"). `sweep` takes a comma list.
+    #[arg(long, default_value = "0")]
+    pub renewable_share: String,
     /// Line limits for the overcurrent relays (from `gridswitch n1-limits`) in place of
     /// the N-1 limits computed on the case as given.
     #[arg(long)]

@@ -11,7 +11,7 @@ use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions};
 use grid_model::dynamics::initial_pf::solve_initial;
 use grid_model::dynamics::sim::SimOptions;
 use grid_model::io::dyr::DynamicData;
-use grid_model::operating_point::operating_point;
+use grid_model::operating_point::{at_renewable_share, operating_point};
 use grid_model::powerflow::PfOptions;
 use grid_model::Case;
 use policy_switch::{Exogenous, MdpConfig, OperatingPoint, SweepBase, SweepBases};
@@ -60,6 +60,33 @@ pub fn single_load_scale(engine: &EngineArgs) -> anyhow::Result<f64> {
     }
 }
 
+/// Parses `--renewable-share` (a comma list of fractions in [0, 1]).
+pub fn renewable_shares(list: &str) -> anyhow::Result<Vec<f64>> {
+    let mut out: Vec<f64> = Vec::new();
+    for item in list.split(',') {
+        let v: f64 = item
+            .trim()
+            .parse()
+            .with_context(|| format!("--renewable-share: `{item}` is not a number"))?;
+        if !(v.is_finite() && (0.0..=1.0).contains(&v)) {
+            bail!("--renewable-share: {v} must be a fraction in [0, 1]");
+        }
+        if out.contains(&v) {
+            bail!("--renewable-share: {v} is listed twice");
+        }
+        out.push(v);
+    }
+    Ok(out)
+}
+
+/// The one renewable share of a command that runs a single operating point.
+pub fn single_renewable_share(engine: &EngineArgs) -> anyhow::Result<f64> {
+    match renewable_shares(&engine.renewable_share)?[..] {
+        [s] => Ok(s),
+        _ => bail!("--renewable-share takes one share here (a list only with `sweep`)"),
+    }
+}
+
 /// Operating-point noise of a sweep: σ of the per-load lognormal factors, and the seed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OpNoise {
@@ -77,43 +104,94 @@ impl OpNoise {
     };
 }
 
-/// The case at operating point `point`, its initial power flow and the initialised model.
-/// Warnings go to stderr, prefixed with the point when it is not the case as given.
+/// A case moved to an operating point, with its dynamic data and initialised model.
+pub struct ModelAt {
+    /// The case at the point (loads scaled, generation re-dispatched).
+    pub case: Case,
+    /// The dynamic data at the point (converter plants in place of the units the renewable
+    /// share converts).
+    pub dyn_data: DynamicData,
+    /// The initialised model.
+    pub built: BuiltModel,
+}
+
+/// The case at operating point `point`, its initial power flow and the initialised model:
+/// loads scaled first, then (with a renewable share) units converted on the re-dispatched
+/// case. Notes and warnings go to stderr, prefixed with the point when it is not the case
+/// as given.
 pub fn model_at(
     case: &Case,
     dyn_data: &DynamicData,
     point: OperatingPoint,
     noise: OpNoise,
     opts: &DynamicOptions,
-) -> anyhow::Result<(Case, BuiltModel)> {
+) -> anyhow::Result<ModelAt> {
     let label = point_label(point);
-    let case = if point == OperatingPoint::NOMINAL {
+    let case = if point.load_scale == 1.0 && point.op_sample.is_none() {
         case.clone()
     } else {
         let sample = point.op_sample.map(|k| k as u64);
         operating_point(case, point.load_scale, noise.sigma, noise.seed, sample)
             .with_context(|| format!("operating point {label}"))?
     };
+    let dyn_data = if point.renewable_share > 0.0 {
+        let share = at_renewable_share(&case, dyn_data, point.renewable_share)
+            .with_context(|| format!("operating point {label}"))?;
+        let units: Vec<String> = share
+            .converted
+            .iter()
+            .map(|c| format!("{} ({:.0} MW)", c.bus, c.p_mw))
+            .collect();
+        eprintln!(
+            "note: {label}: converter share {:.1} % (was {:.1} %): {} unit(s) replaced by \
+             REGCA1 + REECA1 + REPCA1{}{}",
+            100.0 * share.reached,
+            100.0 * share.before,
+            units.len(),
+            if units.is_empty() { "" } else { " at buses " },
+            units.join(", ")
+        );
+        for w in share
+            .dyn_data
+            .warnings
+            .iter()
+            .filter(|w| !dyn_data.warnings.contains(w))
+        {
+            eprintln!("warning: {label}: {w}");
+        }
+        share.dyn_data
+    } else {
+        dyn_data.clone()
+    };
     let init = solve_initial(&case, &PfOptions::default())
         .with_context(|| format!("power flow at {label}"))?;
     if init.q_limited {
         eprintln!("note: {label}: power flow with generator Q limits");
     }
-    let built = build(&case, dyn_data, &init.solution, opts)
+    let built = build(&case, &dyn_data, &init.solution, opts)
         .with_context(|| format!("building the dynamic model at {label}"))?;
     for w in &built.warnings {
         eprintln!("warning: {label}: {w}");
     }
-    Ok((case, built))
+    Ok(ModelAt {
+        case,
+        dyn_data,
+        built,
+    })
 }
 
-/// `load scale 1.05, sample 3` (or `the nominal point`).
+/// `load scale 1.05, sample 3`, `load scale 1, renewable share 0.4` (or `the nominal
+/// point`).
 pub fn point_label(p: OperatingPoint) -> String {
-    match (p == OperatingPoint::NOMINAL, p.op_sample) {
-        (true, _) => "the nominal point".into(),
+    let mut s = match (p == OperatingPoint::NOMINAL, p.op_sample) {
+        (true, _) => return "the nominal point".into(),
         (false, None) => format!("load scale {}", p.load_scale),
         (false, Some(k)) => format!("load scale {}, sample {k}", p.load_scale),
+    };
+    if p.renewable_share != 0.0 {
+        s.push_str(&format!(", renewable share {}", p.renewable_share));
     }
+    s
 }
 
 /// What does not depend on the operating point: line limits, islanding levels and the
@@ -185,10 +263,15 @@ impl Common {
         point: OperatingPoint,
         noise: OpNoise,
     ) -> anyhow::Result<SweepBase> {
-        let (case, built) = model_at(case, dyn_data, point, noise, &DynamicOptions::default())?;
+        let at = model_at(case, dyn_data, point, noise, &DynamicOptions::default())?;
+        let ModelAt {
+            case,
+            dyn_data,
+            built,
+        } = at;
         Ok(SweepBase {
             case,
-            dyn_data: Some(dyn_data.clone()),
+            dyn_data: Some(dyn_data),
             built,
             sim_opts: SimOptions::default(),
             relays: self.relays.clone(),

@@ -26,11 +26,14 @@ pub struct VersusFixed {
     pub served_mva_gain_mean: f64,
 }
 
-/// The gain figures of one load level.
+/// The gain figures of one load level (and converter share, when the sweep has shares).
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct LevelGain {
     /// The load scale.
     pub load_scale: f64,
+    /// The converter share of the level; `None` when no record of the sweep has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub renewable_share: Option<f64>,
     /// Operating-point samples at this level (1 without operating-point noise).
     pub op_samples: usize,
     /// Records (contingency × sample) at this level.
@@ -62,7 +65,8 @@ pub struct LevelGain {
 /// The gain summary of a sweep.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct GainSummary {
-    /// One entry per load scale, ascending.
+    /// One entry per load scale (per load scale and converter share when records have
+    /// shares), ascending by load scale, then share.
     pub by_load_scale: Vec<LevelGain>,
 }
 
@@ -89,26 +93,41 @@ pub fn is_decision(r: &SweepRecord) -> bool {
     band_broke(r) && whole_set(r).is_some()
 }
 
-/// The gain summary of `records`, grouped by load scale (over every operating-point
-/// sample of that scale).
+/// The gain summary of `records`, grouped by load scale and converter share (over every
+/// operating-point sample of that point).
 pub fn summarise(records: &[SweepRecord]) -> GainSummary {
-    let mut levels: Vec<f64> = records.iter().map(|r| r.load_scale).collect();
-    levels.sort_by(f64::total_cmp);
+    let shares = records.iter().any(|r| r.renewable_share != 0.0);
+    let mut levels: Vec<(f64, f64)> = records
+        .iter()
+        .map(|r| (r.load_scale, r.renewable_share))
+        .collect();
+    levels.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
     levels.dedup();
     GainSummary {
         by_load_scale: levels
             .into_iter()
-            .map(|l| {
-                let at: Vec<&SweepRecord> = records.iter().filter(|r| r.load_scale == l).collect();
-                level(l, &at)
+            .map(|(l, s)| {
+                let at: Vec<&SweepRecord> = records
+                    .iter()
+                    .filter(|r| r.load_scale == l && r.renewable_share == s)
+                    .collect();
+                level(l, shares.then_some(s), &at)
             })
             .collect(),
     }
 }
 
-fn level(load_scale: f64, records: &[&SweepRecord]) -> LevelGain {
+impl LevelGain {
+    /// Whether record `r` belongs to this level.
+    pub fn holds(&self, r: &SweepRecord) -> bool {
+        r.load_scale == self.load_scale && r.renewable_share == self.renewable_share.unwrap_or(0.0)
+    }
+}
+
+fn level(load_scale: f64, renewable_share: Option<f64>, records: &[&SweepRecord]) -> LevelGain {
     let mut g = LevelGain {
         load_scale,
+        renewable_share,
         contingencies: records.len(),
         gain_max: f64::NAN,
         ..Default::default()

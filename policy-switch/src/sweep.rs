@@ -188,14 +188,18 @@ impl FromStr for ContingencySet {
     }
 }
 
-/// An operating point of a sweep: a load level and, with operating-point noise, one
-/// Monte-Carlo sample of it.
+/// An operating point of a sweep: a load level, a converter share and, with operating-point
+/// noise, one Monte-Carlo sample of it.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OperatingPoint {
     /// Every load's P and Q times this (generation re-dispatched to match).
     pub load_scale: f64,
     /// Monte-Carlo operating-point sample (`None` without operating-point noise).
     pub op_sample: Option<usize>,
+    /// Share of the online generation moved to converter plants
+    /// (`grid_model::operating_point::renewable`; 0: the dynamic data as given).
+    #[serde(default)]
+    pub renewable_share: f64,
 }
 
 impl OperatingPoint {
@@ -203,6 +207,7 @@ impl OperatingPoint {
     pub const NOMINAL: OperatingPoint = OperatingPoint {
         load_scale: 1.0,
         op_sample: None,
+        renewable_share: 0.0,
     };
 }
 
@@ -464,6 +469,9 @@ pub struct SweepRecord {
     /// Monte-Carlo operating-point sample, with operating-point noise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub op_sample: Option<usize>,
+    /// Converter share of the operating point (0 in files older than the field).
+    #[serde(default)]
+    pub renewable_share: f64,
     /// Outcome type of the switching experiment.
     pub outcome: OutcomeType,
     /// First dispatch time (the band first broken), s; `None` when stable or failed.
@@ -493,6 +501,7 @@ impl SweepRecord {
         self.contingency == c.ids
             && self.load_scale == c.point.load_scale
             && self.op_sample == c.point.op_sample
+            && self.renewable_share == c.point.renewable_share
     }
 
     /// The record with its wall time zeroed: what must not depend on the machine.
@@ -573,6 +582,7 @@ pub fn run_contingency(
         contingency: c.ids.clone(),
         load_scale: c.point.load_scale,
         op_sample: c.point.op_sample,
+        renewable_share: c.point.renewable_share,
         outcome: ev.outcome,
         t_first_dispatch: ev.t_first_dispatch,
         rollouts: ev.experiments.values().map(|e| e.rollouts).sum(),
@@ -597,6 +607,7 @@ pub fn failed_point_record(
         contingency: c.ids.clone(),
         load_scale: c.point.load_scale,
         op_sample: c.point.op_sample,
+        renewable_share: c.point.renewable_share,
         outcome: OutcomeType::PowerFlowFailed,
         t_first_dispatch: None,
         experiments: BTreeMap::new(),
@@ -720,8 +731,8 @@ where
         .find(|c| bases.base_for(&c.point).is_none())
     {
         return Err(SweepError::Args(format!(
-            "no base for the operating point of contingency {} (load scale {})",
-            c.index, c.point.load_scale
+            "no base for the operating point of contingency {} (load scale {}, renewable share {})",
+            c.index, c.point.load_scale, c.point.renewable_share
         )));
     }
     let pool = rayon::ThreadPoolBuilder::new()

@@ -242,6 +242,7 @@ fn synthetic(index: usize, total: usize, value: f64) -> SweepRecord {
         contingency: vec![format!("{index}-99-1")],
         load_scale: 1.0,
         op_sample: None,
+        renewable_share: 0.0,
         outcome: OutcomeType::Saved,
         t_first_dispatch: Some(2.0),
         experiments: BTreeMap::new(),
@@ -286,10 +287,12 @@ fn load_levels_are_keyed_tasks_and_a_point_without_power_flow_is_recorded() {
     let stressed = OperatingPoint {
         load_scale: 1.05,
         op_sample: None,
+        renewable_share: 0.0,
     };
     let impossible = OperatingPoint {
         load_scale: 3.0,
         op_sample: None,
+        renewable_share: 0.0,
     };
     let tasks = at_points(&paper, &[OperatingPoint::NOMINAL, stressed, impossible]);
     assert_eq!(tasks.iter().map(|c| c.index).collect::<Vec<_>>(), [0, 1, 2]);

@@ -95,19 +95,24 @@ fn pct(a: usize, b: usize) -> String {
     }
 }
 
-/// The records at load level `l`.
-fn at_level(records: &[SweepRecord], l: f64) -> Vec<&SweepRecord> {
-    records.iter().filter(|r| r.load_scale == l).collect()
+/// The records at level `g`.
+fn at_level<'a>(records: &'a [SweepRecord], g: &LevelGain) -> Vec<&'a SweepRecord> {
+    records.iter().filter(|r| g.holds(r)).collect()
+}
+
+/// A level for tables and plots: its load scale, with its converter share when the sweep
+/// has shares (`1.00, s = 0.20`).
+fn lvl(g: &LevelGain) -> String {
+    match g.renewable_share {
+        Some(s) => format!("{}, s = {}", scale(g.load_scale), scale(s)),
+        None => scale(g.load_scale),
+    }
 }
 
 /// Contingencies, load levels and operating-point samples of the file, in words.
 fn population(records: &[SweepRecord], summary: &GainSummary) -> String {
     let lists: BTreeSet<&[String]> = records.iter().map(|r| r.contingency.as_slice()).collect();
-    let levels: Vec<String> = summary
-        .by_load_scale
-        .iter()
-        .map(|g| scale(g.load_scale))
-        .collect();
+    let levels: Vec<String> = summary.by_load_scale.iter().map(|g| lvl(g)).collect();
     let mut s = format!(
         "{} distinct contingencies at {} load level{} (λ = {})",
         lists.len(),
@@ -138,7 +143,7 @@ fn outcome_table(records: &[SweepRecord], summary: &GainSummary) -> String {
     }
     let mut s = String::from("## Outcomes (switching over the whole set)\n\n| Outcome |");
     for g in levels {
-        s.push_str(&format!(" λ = {} |", scale(g.load_scale)));
+        s.push_str(&format!(" λ = {} |", lvl(g)));
     }
     let pooled = levels.len() > 1;
     if pooled {
@@ -189,7 +194,7 @@ fn gain_section(summary: &GainSummary) -> String {
     for g in levels {
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            scale(g.load_scale),
+            lvl(g),
             g.op_samples,
             g.contingencies,
             g.decisions,
@@ -212,7 +217,7 @@ fn gain_section(summary: &GainSummary) -> String {
             any = true;
             s.push_str(&format!(
                 "| {} | {p} | {} | {} | {} | {} | {} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 v.better + v.worse + v.equal,
                 v.better,
                 v.worse,
@@ -236,7 +241,7 @@ fn gain_section(summary: &GainSummary) -> String {
         for (p, n) in paths.iter().take(TOP_PATHS) {
             s.push_str(&format!(
                 "| {} | `{p}` | {n} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 pct(**n, g.decisions)
             ));
         }
@@ -244,7 +249,7 @@ fn gain_section(summary: &GainSummary) -> String {
             let rest: usize = paths[TOP_PATHS..].iter().map(|(_, n)| **n).sum();
             s.push_str(&format!(
                 "| {} | {} other paths | {rest} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 paths.len() - TOP_PATHS,
                 pct(rest, g.decisions)
             ));
@@ -262,7 +267,7 @@ fn gain_section(summary: &GainSummary) -> String {
     s.push_str(&"---|".repeat(lengths.len() + 1));
     s.push('\n');
     for g in levels {
-        s.push_str(&format!("| {} | {} |", scale(g.load_scale), g.decisions));
+        s.push_str(&format!("| {} | {} |", lvl(g), g.decisions));
         for k in &lengths {
             s.push_str(&format!(
                 " {} |",
@@ -320,7 +325,7 @@ fn theorem1_section(records: &[SweepRecord], summary: &GainSummary) -> String {
     let mut rows: Vec<String> = summary
         .by_load_scale
         .iter()
-        .filter_map(|g| theorem1_row(&scale(g.load_scale), &at_level(records, g.load_scale)))
+        .filter_map(|g| theorem1_row(&lvl(g), &at_level(records, g)))
         .collect();
     if rows.is_empty() {
         s.push_str("No contingency needed a decision (or the policy set has one policy).\n\n");
@@ -361,10 +366,7 @@ fn experiment_table(records: &[SweepRecord], summary: &GainSummary) -> String {
     );
     for g in &summary.by_load_scale {
         let mut acc: BTreeMap<String, Acc> = BTreeMap::new();
-        for r in at_level(records, g.load_scale)
-            .into_iter()
-            .filter(|r| decided(r))
-        {
+        for r in at_level(records, g).into_iter().filter(|r| decided(r)) {
             let best = best_value(r);
             let n_best = r
                 .experiments
@@ -386,7 +388,7 @@ fn experiment_table(records: &[SweepRecord], summary: &GainSummary) -> String {
             let n = a.n.max(1) as f64;
             s.push_str(&format!(
                 "| {} | {k} | {} | {:.4} | {:.0} | {} | {} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 a.n,
                 a.value / n,
                 a.served / n,
@@ -418,8 +420,12 @@ fn runtime_table(records: &[SweepRecord], summary: &GainSummary) -> String {
             .push(r);
         groups.entry("all".into()).or_default().push(r);
         if several {
+            let at = match summary.by_load_scale.iter().find(|g| g.holds(r)) {
+                Some(g) => lvl(g),
+                None => scale(r.load_scale),
+            };
             groups
-                .entry(format!("all at λ = {}", scale(r.load_scale)))
+                .entry(format!("all at λ = {at}"))
                 .or_default()
                 .push(r);
         }
@@ -490,6 +496,7 @@ fn budget_section(
             || b.contingency != r.contingency
             || b.load_scale != r.load_scale
             || b.op_sample != r.op_sample
+            || b.renewable_share != r.renewable_share
         {
             bail!(
                 "{}: record {} is another task ({} at λ = {} vs {} at λ = {}): not the same list",
@@ -550,9 +557,9 @@ fn budget_section(
     Ok(s)
 }
 
-/// The within-contingency gains of the decisions at level `l`, as `summarise` counts them.
-fn gains_at(records: &[SweepRecord], l: f64) -> Vec<f64> {
-    at_level(records, l)
+/// The within-contingency gains of the decisions at level `g`, as `summarise` counts them.
+fn gains_at(records: &[SweepRecord], g: &LevelGain) -> Vec<f64> {
+    at_level(records, g)
         .into_iter()
         .filter(|r| is_decision(r))
         .map(|r| r.theorem1_gap.unwrap_or(0.0))
@@ -565,7 +572,7 @@ fn emit(file: &str, alt: &str, md: &mut String) {
 
 fn level_label(g: &LevelGain, several: bool) -> String {
     if several {
-        format!("λ = {}: ", scale(g.load_scale))
+        format!("λ = {}: ", lvl(g))
     } else {
         String::new()
     }
@@ -580,11 +587,25 @@ fn plots(
     let levels = &summary.by_load_scale;
     let several = levels.len() > 1;
     md.push_str("## Plots\n\n");
+    // A sweep over converter shares at one load scale is plotted against the share.
+    let by_share = levels.iter().all(|g| g.renewable_share.is_some())
+        && levels.iter().all(|g| g.load_scale == levels[0].load_scale);
+    let x_of = |g: &LevelGain| match (by_share, g.renewable_share) {
+        (true, Some(s)) => s,
+        _ => g.load_scale,
+    };
+    let x_desc = if by_share {
+        "renewable share s"
+    } else if levels.iter().any(|g| g.renewable_share.is_some()) {
+        "load scale λ, renewable share s"
+    } else {
+        "load scale λ"
+    };
 
     // Gain plots.
     let share = MarkedLine {
         title: "Decisions with a strict gain of switching (V_switch > max_i V_i)".into(),
-        x_desc: "load scale λ".into(),
+        x_desc: x_desc.into(),
         y_desc: "strict-gain share of decisions [%]".into(),
         y_range: Some((0.0, 105.0)),
         points: levels
@@ -592,7 +613,7 @@ fn plots(
             .filter(|g| g.decisions > 0)
             .map(|g| {
                 (
-                    g.load_scale,
+                    x_of(g),
                     100.0 * g.strict_gain_share,
                     format!("{}/{}", g.strict_gain, g.decisions),
                 )
@@ -612,10 +633,10 @@ fn plots(
             (
                 format!(
                     "λ = {}: V_switch − max_i V_i ({} decisions)",
-                    scale(g.load_scale),
+                    lvl(g),
                     g.decisions
                 ),
-                gains_at(records, g.load_scale),
+                gains_at(records, g),
             )
         })
         .collect();
@@ -651,8 +672,8 @@ fn plots(
         let fig = GroupedBars {
             title: "Switching against each fixed policy (mean over the decisions of a level)"
                 .into(),
-            x_desc: "load scale λ".into(),
-            groups: levels.iter().map(|g| scale(g.load_scale)).collect(),
+            x_desc: x_desc.into(),
+            groups: levels.iter().map(|g| lvl(g)).collect(),
             series: fixed.iter().map(|p| format!("vs always {p}")).collect(),
             panels: vec![
                 BarPanel {
@@ -681,7 +702,7 @@ fn plots(
     let mut served: BTreeMap<String, Vec<(String, Vec<f64>)>> = BTreeMap::new();
     let mut wins: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for (j, g) in levels.iter().enumerate() {
-        let at: Vec<&SweepRecord> = at_level(records, g.load_scale)
+        let at: Vec<&SweepRecord> = at_level(records, g)
             .into_iter()
             .filter(|r| decided(r))
             .collect();
@@ -743,8 +764,8 @@ fn plots(
             .collect();
         let fig = GroupedBars {
             title: "Win rate per policy set (ties count for each)".into(),
-            x_desc: "load scale λ".into(),
-            groups: levels.iter().map(|g| scale(g.load_scale)).collect(),
+            x_desc: x_desc.into(),
+            groups: levels.iter().map(|g| lvl(g)).collect(),
             series,
             panels: vec![BarPanel {
                 y_desc: "win rate [%]".into(),

@@ -19,7 +19,7 @@ use policy_switch::{
 
 use super::Outcome;
 use crate::args::{EngineArgs, ReproduceArgs, SwitchArgs};
-use crate::engine::{progress, single_load_scale, Common, OpNoise};
+use crate::engine::{progress, single_load_scale, single_renewable_share, Common, OpNoise};
 use crate::plot::{save, Panel, TrajectoryFigure};
 
 /// The paper's IEEE 39 data (GENROU + IEEET1 + IEEEG2), embedded.
@@ -57,6 +57,7 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
     let common = Common::new(&case, "I,LS", &args.engine, t0)?;
     let cfg = switch_config(&args.engine);
     let nominal_scale = single_load_scale(&args.engine)?;
+    let share = single_renewable_share(&args.engine)?;
     let run = |name, load_scale| -> anyhow::Result<Scenario> {
         scenario(
             &common,
@@ -64,7 +65,11 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
             &dyn_data,
             &contingency,
             name,
-            load_scale,
+            OperatingPoint {
+                load_scale,
+                op_sample: None,
+                renewable_share: share,
+            },
             &subsets,
             &cfg,
             true,
@@ -72,7 +77,7 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
     };
     let mut scenarios = vec![run("nominal", nominal_scale)?];
     progress("nominal point done; searching the stressed point", t0);
-    let search = stress_search(&common, &case, &dyn_data, &contingency)?;
+    let search = stress_search(&common, &case, &dyn_data, &contingency, share)?;
     if let Some(l) = search.found {
         scenarios.push(run("stressed", l)?);
     }
@@ -120,7 +125,11 @@ pub fn run_switch(args: &SwitchArgs) -> anyhow::Result<Outcome> {
         &dyn_data,
         &args.event,
         "given",
-        single_load_scale(&args.engine)?,
+        OperatingPoint {
+            load_scale: single_load_scale(&args.engine)?,
+            op_sample: None,
+            renewable_share: single_renewable_share(&args.engine)?,
+        },
         &subsets,
         &cfg,
         args.enumerate,
@@ -180,15 +189,12 @@ fn scenario(
     dyn_data: &DynamicData,
     contingency: &[EventSpec],
     name: &'static str,
-    load_scale: f64,
+    point: OperatingPoint,
     subsets: &[Vec<usize>],
     cfg: &SwitchConfig,
     enumerate: bool,
 ) -> anyhow::Result<Scenario> {
-    let point = OperatingPoint {
-        load_scale,
-        op_sample: None,
-    };
+    let load_scale = point.load_scale;
     let base = common.base(case, dyn_data, point, OpNoise::OFF)?;
     let world = base.world(contingency.to_vec())?;
     let mut w = world.worker()?;
@@ -236,6 +242,7 @@ fn stress_search(
     case: &Case,
     dyn_data: &DynamicData,
     contingency: &[EventSpec],
+    renewable_share: f64,
 ) -> anyhow::Result<StressSearch> {
     let mut search = StressSearch {
         tried: Vec::new(),
@@ -246,6 +253,7 @@ fn stress_search(
         let point = OperatingPoint {
             load_scale,
             op_sample: None,
+            renewable_share,
         };
         let mut base = match common.base(case, dyn_data, point, OpNoise::OFF) {
             Ok(b) => b,

@@ -52,12 +52,13 @@ struct Summary {
     build_seconds: f64,
 }
 
-/// Loads a case and its dynamic data, moves it to load scale `load_scale`, solves the
-/// initial power flow and builds the initialised model.
+/// Loads a case and its dynamic data, moves it to load scale `load_scale` and converter
+/// share `renewable_share`, solves the initial power flow and builds the initialised model.
 pub fn load_model(
     case_path: &Path,
     dyr_path: &Path,
     load_scale: f64,
+    renewable_share: f64,
     opts: &DynamicOptions,
 ) -> anyhow::Result<(Case, BuiltModel)> {
     let case = read_case(case_path)
@@ -70,12 +71,17 @@ pub fn load_model(
     if !(load_scale.is_finite() && load_scale > 0.0) {
         bail!("--load-scale must be a finite factor > 0");
     }
+    if !(renewable_share.is_finite() && (0.0..=1.0).contains(&renewable_share)) {
+        bail!("--renewable-share must be a fraction in [0, 1]");
+    }
     let point = OperatingPoint {
         load_scale,
         op_sample: None,
+        renewable_share,
     };
-    model_at(&case, &dyn_data, point, OpNoise::OFF, opts)
-        .with_context(|| format!("initialising {}", case_path.display()))
+    let at = model_at(&case, &dyn_data, point, OpNoise::OFF, opts)
+        .with_context(|| format!("initialising {}", case_path.display()))?;
+    Ok((at.case, at.built))
 }
 
 /// Parses a step given as seconds (`0.008333`) or as a fraction (`1/120`).
@@ -136,7 +142,13 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
             .map_or(LoadModel::ConstantImpedance, LoadModel::Conl),
         ..Default::default()
     };
-    let (case, built) = load_model(&args.case, &args.dyr, args.load_scale, &opts)?;
+    let (case, built) = load_model(
+        &args.case,
+        &args.dyr,
+        args.load_scale,
+        args.renewable_share,
+        &opts,
+    )?;
     let mut sim_opts = SimOptions {
         h: step,
         ..Default::default()
@@ -375,6 +387,10 @@ fn file_metadata(
         (
             "load_scale",
             ryu::Buffer::new().format(args.load_scale).to_string(),
+        ),
+        (
+            "renewable_share",
+            ryu::Buffer::new().format(args.renewable_share).to_string(),
         ),
     ]
     .into_iter()

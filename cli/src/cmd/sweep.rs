@@ -17,7 +17,7 @@ use policy_switch::{
 
 use super::Outcome;
 use crate::args::SweepArgs;
-use crate::engine::{load_scales, progress, Common, OpNoise};
+use crate::engine::{load_scales, progress, renewable_shares, Common, OpNoise};
 
 /// Runs `gridswitch sweep`.
 pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
@@ -99,7 +99,8 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<Outcome> {
     Ok(Outcome::Success)
 }
 
-/// Every load scale, each with its Monte-Carlo samples when operating-point noise is on.
+/// Every load scale × renewable share, each with its Monte-Carlo samples when
+/// operating-point noise is on (load scale outermost, then share, then sample).
 fn operating_points(args: &SweepArgs) -> anyhow::Result<Vec<OperatingPoint>> {
     let (sigma, n) = (args.op_noise, args.op_samples);
     if !(sigma.is_finite() && sigma >= 0.0) {
@@ -113,15 +114,20 @@ fn operating_points(args: &SweepArgs) -> anyhow::Result<Vec<OperatingPoint>> {
     } else {
         vec![None]
     };
-    Ok(load_scales(&args.engine.load_scale)?
-        .into_iter()
-        .flat_map(|load_scale| {
-            samples.iter().map(move |&op_sample| OperatingPoint {
-                load_scale,
-                op_sample,
-            })
-        })
-        .collect())
+    let shares = renewable_shares(&args.engine.renewable_share)?;
+    let mut points = Vec::new();
+    for load_scale in load_scales(&args.engine.load_scale)? {
+        for &renewable_share in &shares {
+            for &op_sample in &samples {
+                points.push(OperatingPoint {
+                    load_scale,
+                    op_sample,
+                    renewable_share,
+                });
+            }
+        }
+    }
+    Ok(points)
 }
 
 fn stages(args: &SweepArgs) -> anyhow::Result<usize> {

@@ -135,10 +135,14 @@ impl DynamicData {
             if lines.len() > 10 {
                 list.push_str(", …");
             }
+            let place = if lines.iter().all(|&l| l == 0) {
+                format!("from {}", at[0].1.display())
+            } else {
+                format!("listed in {} lines {list}", at[0].1.display())
+            };
             data.warnings.push(format!(
-                "{} records of model {model} not supported: listed in {} lines {list}",
-                lines.len(),
-                at[0].1.display()
+                "{} records of model {model} not supported: {place}",
+                lines.len()
             ));
             data.unsupported.push(UnsupportedSummary {
                 model,

@@ -307,7 +307,7 @@ pub fn plant_records(case: &Case, g: usize) -> Vec<DyrRecord> {
             model: model.to_string(),
             id: gen.id.clone(),
             values,
-            file: PathBuf::from("renewable-share"),
+            file: PathBuf::from("the renewable-share transform"),
             line: 0,
             generator: Some(g),
             supported: layout.is_some(),
