@@ -197,8 +197,8 @@ fn the_dyr_text_reads_back_as_the_same_records() {
             assert_eq!((i, c), (icons, cons), "{model}");
         }
     }
-    // The plant at 38 measures its step-up transformer 29–38, the one at 39 (two lines)
-    // its terminals.
+    // The plant at 38 measures its step-up transformer 29–38 from its own end (its output),
+    // the one at 39 (two lines) its terminals.
     let repca = |bus: u32| {
         r.dyn_data
             .records
@@ -208,7 +208,7 @@ fn the_dyr_text_reads_back_as_the_same_records() {
             .values[1..4]
             .to_vec()
     };
-    assert_eq!(repca(38), [29.0, 38.0, 1.0]);
+    assert_eq!(repca(38), [38.0, 29.0, 1.0]);
     assert_eq!(repca(39), [0.0, 0.0, 0.0]);
 }
 

@@ -48,15 +48,17 @@ pub const Q_LIMIT: f64 = 0.44;
 /// (`Vdip 0.9`, `Vup 1.1`, WECC typical) with the example's `Kqv 1`, `dbd ±0.01`,
 /// `Iqh1/Iql1 ±1.1`; `Iqfrz 0`, `Thld 0`, `Thld2 0` (no post-dip hold); `Tp 0.05` (the
 /// example's 0 would make the filter algebraic); `Vref0 0` and `Vref1 0` (PSS/E: 0 = the
-/// initial voltage); `PMAX` the unit's; both VDL tables flat at `Imax`.
+/// initial voltage); `VMIN 0` (the example's 0.9 bounds the Q-PI of QFLAG 1, unused here;
+/// ANDES starts that unused PI at 0 and fails its initialisation when the bound is above
+/// 0); `PMAX` the unit's; both VDL tables flat at `Imax`.
 pub fn reeca1_values(pmax: f64, q0: f64) -> Vec<f64> {
     let (qmax, qmin) = (Q_LIMIT.max(q0), (-Q_LIMIT).min(q0));
     let mut v = vec![
         0.0, 0.0, 0.0, 0.0, 0.0, 0.0, // BUSR, PFFLAG, VFLAG, QFLAG, PFLAG, PQFLAG
-        0.9, 1.1, 0.02, -0.01, 0.01, // Vdip, Vup, Trv, dbd1, dbd2
+        -99.0, 99.0, 0.02, -0.01, 0.01, // Vdip, Vup, Trv, dbd1, dbd2
         1.0, 1.1, -1.1, 0.0, 0.0, // Kqv, Iqh1, Iql1, Vref0, Iqfrz
         0.0, 0.0, 0.05, qmax, qmin, // Thld, Thld2, Tp, QMax, QMin
-        1.05, 0.9, 0.0, 0.01, 10.0, // VMAX, VMIN, Kqp, Kqi, Kvp
+        1.05, 0.0, 0.0, 0.01, 10.0, // VMAX, VMIN, Kqp, Kqi, Kvp
         60.0, 0.0, 0.02, 99.0, -99.0, // Kvi, Vref1, Tiq, dPmax, dPmin
         pmax, 0.0, IMAX, 0.02, // PMAX, PMIN, Imax, Tpord
     ];
@@ -71,8 +73,8 @@ pub fn reeca1_values(pmax: f64, q0: f64) -> Vec<f64> {
 
 /// REPCA1 values: 7 ICONs (`BUSR`, `BUS1`, `BUS2`, `CKTID`, `VCFlag`, `RefFlag`, `Fflag`) then
 /// 27 CONs, for a unit with `PMAX` = `pmax` pu and power-flow Q = `q0` pu (on MBASE),
-/// monitoring `branch` = `(from, to, ckt)` (external numbers; `(0, 0, 0)`: the unit's
-/// terminals). Flags: reactive droop (VCFlag 0, `Kc 0`: the bus voltage itself), voltage
+/// monitoring `branch` = `(plant bus, other end, ckt)` (external numbers; `(0, 0, 0)`: the
+/// unit's terminals). Flags: reactive droop (VCFlag 0, `Kc 0`: the bus voltage itself), voltage
 /// control (RefFlag 1: the power flow's set-point is held), frequency response on
 /// (Fflag 1). CONs: the PSS/E example set (same source as [`REGCA1_VALUES`], its
 /// `FREQ_FLAG` file): `Tfltr 0.02`, `Kp 18`, `Ki 5`, `Tft 0`, `Tfv 0.05`, `Vfrz 0`, `Rc 0`,
@@ -267,8 +269,10 @@ pub fn choose_units(
     Ok(chosen)
 }
 
-/// The one in-service branch at `bus` (index), as `(from, to, ckt)` in external numbers, or
-/// `(0, 0, 0)` when the bus has none or several (REPCA1 then measures the unit's terminals).
+/// The one in-service branch at `bus` (index), as `(bus, other end, ckt)` in external
+/// numbers — REPCA1 reads the flow from its BUS1 towards BUS2 at BUS1, so this is the
+/// plant's output — or `(0, 0, 0)` when the bus has none or several (REPCA1 then measures
+/// the unit's terminals).
 fn monitored_branch(case: &Case, bus: usize) -> (u32, u32, u32) {
     let mut at = case
         .branches
@@ -276,7 +280,10 @@ fn monitored_branch(case: &Case, bus: usize) -> (u32, u32, u32) {
         .filter(|b| b.in_service && (b.from == bus || b.to == bus));
     match (at.next(), at.next()) {
         (Some(b), None) => match b.ckt.trim().parse::<u32>() {
-            Ok(ckt) => (case.buses[b.from].number, case.buses[b.to].number, ckt),
+            Ok(ckt) => {
+                let other = if b.from == bus { b.to } else { b.from };
+                (case.buses[bus].number, case.buses[other].number, ckt)
+            }
             Err(_) => (0, 0, 0),
         },
         _ => (0, 0, 0),

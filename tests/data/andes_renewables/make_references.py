@@ -1,0 +1,117 @@
+#!/usr/bin/env python3
+"""ANDES 2.0.0 references for IEEE 39 with converter plants (REGCA1 + REECA1 + REPCA1).
+
+usage: make_references.py RAW DYR SCENARIO OUT.csv [TF=20] [DECIMATE=4]
+
+The DYR's REPCA1 monitored branches are put in the RAW's from-to order first (andes_dyr).
+SCENARIO as in tools/andes_reference.py: ';'-separated `fault:BUS:T_ON:T_OFF[:XF]`,
+`trip:FROM-TO:T`, `gentrip:BUS:T` (a GENROU unit). Settings of tools/andes_reference.py:
+power flow to 1e-10, implicit trapezoid at h = 1/120 s fixed (fixt 1, shrinkt 0), Newton
+tolerance 1e-8, max_iter 30, stability criteria off, otherwise ANDES' defaults (PQ loads
+constant impedance).
+
+Columns: t; delta_<bus> (rad) and omega_<bus> (pu) of every GENROU; V_<bus> (pu) of every
+bus; P_<bus>, Q_<bus> of every REGCA1 (electrical output, pu on the plant's MBASE). Rows:
+every DECIMATE-th step, plus every point within two steps of an event and the last point
+(ANDES adds points just before and after each event). 8 significant digits.
+"""
+import sys
+import time
+
+import numpy as np
+import andes
+
+
+def andes_dyr(raw, dyr):
+    """The DYR with each REPCA1's monitored branch (BUS1, BUS2) in the RAW's from–to order:
+    ANDES finds the line only in that order (and orients the flow away from the plant bus
+    itself), while PSS/E and gridswitch read the flow from BUS1 towards BUS2 at BUS1, so the
+    transform writes the plant's bus first."""
+    ss = andes.load(raw, setup=False, no_output=True, default_config=True)
+    pairs = set(zip(ss.Line.bus1.v, ss.Line.bus2.v))
+    out = []
+    for line in open(dyr):
+        f = line.split()
+        if len(f) > 5 and f[1].strip("'") == "REPCA1":
+            b1, b2 = int(f[4]), int(f[5])
+            if (b1, b2) not in pairs and (b2, b1) in pairs:
+                f[4], f[5] = f[5], f[4]
+                line = " ".join(f) + "\n"
+        out.append(line)
+    path = out_path = dyr + ".andes.tmp"
+    with open(out_path, "w") as fh:
+        fh.writelines(out)
+    return path
+
+
+def main(raw, dyr, scenario, out, tf="20", decimate="4"):
+    andes.config_logger(stream_level=40)
+    dyr = andes_dyr(raw, dyr)
+    ss = andes.load(raw, addfile=dyr, setup=False, no_output=True, default_config=True)
+    if any(v is None for v in ss.REPCA1.line.v):
+        raise SystemExit("a REPCA1 monitored branch is not a line of the RAW")
+    lines = {}
+    for idx, b1, b2 in zip(ss.Line.idx.v, ss.Line.bus1.v, ss.Line.bus2.v):
+        lines.setdefault((min(b1, b2), max(b1, b2)), idx)
+    events = []
+    for ev in filter(None, scenario.split(";")):
+        f = ev.split(":")
+        if f[0] == "fault":
+            xf = float(f[4]) if len(f) > 4 else 1e-4
+            ss.add("Fault", dict(bus=int(f[1]), tf=float(f[2]), tc=float(f[3]), xf=xf, rf=0.0))
+            events += [float(f[2]), float(f[3])]
+        elif f[0] == "trip":
+            a, b = (int(v) for v in f[1].split("-"))
+            ss.add("Toggle", dict(model="Line", dev=lines[(min(a, b), max(a, b))], t=float(f[2])))
+            events.append(float(f[2]))
+        elif f[0] == "gentrip":
+            bus = int(f[1])
+            dev = [i for i, bb in zip(ss.GENROU.idx.v, ss.GENROU.bus.v) if bb == bus][0]
+            ss.add("Toggle", dict(model="GENROU", dev=dev, t=float(f[2])))
+            events.append(float(f[2]))
+        else:
+            raise SystemExit(f"unknown event {ev}")
+    ss.setup()
+    ss.PFlow.config.tol = 1e-10
+    ss.PFlow.run()
+    h = 1.0 / 120.0
+    ss.TDS.config.tf = float(tf)
+    ss.TDS.config.tstep = h
+    ss.TDS.config.fixt = 1
+    ss.TDS.config.shrinkt = 0
+    ss.TDS.config.no_tqdm = 1
+    ss.TDS.config.criteria = 0
+    ss.TDS.config.tol = 1e-8
+    ss.TDS.config.max_iter = 30
+    t0 = time.time()
+    ss.TDS.run()
+    wall = time.time() - t0
+    if ss.TDS.busted or abs(ss.dae.ts.t[-1] - float(tf)) > 1e-9:
+        raise SystemExit(f"ANDES stopped at t = {ss.dae.ts.t[-1]}")
+    ts = ss.dae.ts
+    t = ts.t
+    cols, data = ["t"], [t]
+    for i, b in enumerate(ss.GENROU.bus.v):
+        cols += [f"delta_{b}", f"omega_{b}"]
+        data += [ts.x[:, ss.GENROU.delta.a[i]], ts.x[:, ss.GENROU.omega.a[i]]]
+    for i, b in enumerate(ss.Bus.idx.v):
+        cols.append(f"V_{b}")
+        data.append(ts.y[:, ss.Bus.v.a[i]])
+    base = ss.config.mva
+    for i, b in enumerate(ss.REGCA1.bus.v):
+        to_mbase = base / ss.REGCA1.Sn.v[i]
+        cols += [f"P_{b}", f"Q_{b}"]
+        data += [ts.y[:, ss.REGCA1.Pe.a[i]] * to_mbase, ts.y[:, ss.REGCA1.Qe.a[i]] * to_mbase]
+    arr = np.column_stack(data)
+    step = int(decimate)
+    k = np.rint(t / h).astype(int)
+    keep = (k % step == 0) & (np.abs(t - k * h) < 1e-9)
+    for e in events:
+        keep |= np.abs(t - e) <= 2.0 * h + 1e-9
+    keep[0] = keep[-1] = True
+    np.savetxt(out, arr[keep], delimiter=",", header=",".join(cols), comments="", fmt="%.8g")
+    print(f"{out}: {keep.sum()} of {len(t)} points, ANDES TDS wall {wall:.2f} s")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:7])
