@@ -145,3 +145,70 @@ fn switch_enumerate_brackets_the_switching_value() {
     assert_eq!(c["at_least_every_constant"], true);
     assert_eq!(c["at_most_the_best"], true);
 }
+
+#[test]
+fn sweep_records_carry_their_renewable_share_and_resume_keys_on_it() {
+    let dir = repo().join("cases/ieee39");
+    let (raw, dyr) = (
+        dir.join("ieee39.raw").display().to_string(),
+        dir.join("ieee39_ref.dyr").display().to_string(),
+    );
+    let out = tmp("shares.jsonl");
+    let run = |shares: &str, resume: bool| {
+        let mut args = vec![
+            "sweep",
+            &raw,
+            "--dyr",
+            &dyr,
+            "--contingencies",
+            "random:1",
+            "--renewable-share",
+            shares,
+            "--policies",
+            "I",
+            "--stages",
+            "1",
+            "--jobs",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        if resume {
+            args.push("--resume");
+        }
+        gridswitch(&args)
+    };
+    let o = run("0,0.4", false);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("converter share 39.4 %")
+            && stderr.contains("at buses 39 (1000 MW), 38 (830 MW), 32 (650 MW)"),
+        "{stderr}"
+    );
+    let recs: Vec<serde_json::Value> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let mut shares: Vec<f64> = recs
+        .iter()
+        .map(|r| r["renewable_share"].as_f64().unwrap())
+        .collect();
+    shares.sort_by(f64::total_cmp);
+    assert_eq!(shares, [0.0, 0.4]);
+    // The same list resumes with nothing to do; another share list is another task list.
+    let o = run("0,0.4", true);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run("0,0.2", true);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does not belong"));
+    for bad in ["1.5", "0,1.2", "0.2,0.2", "x"] {
+        let o = run(bad, false);
+        assert!(!o.status.success(), "--renewable-share {bad} accepted");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("--renewable-share"),
+            "{bad}"
+        );
+    }
+}

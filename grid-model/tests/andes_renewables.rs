@@ -193,12 +193,12 @@ fn generator_trip_matches_andes() {
 
 #[test]
 fn branch_trip_matches_andes() {
-    check("trip26-29.csv", &["trip:26-29:1.0"], &[1.0], &[]);
+    check("trip21-22.csv", &["trip:21-22:1.0"], &[1.0], &[]);
 }
 
 #[test]
 fn the_references_hold_the_channels_the_comparison_reads() {
-    for f in ["fault29.csv", "gentrip33.csv", "trip26-29.csv"] {
+    for f in ["fault29.csv", "gentrip33.csv", "trip21-22.csv"] {
         let r = Trajectory::read_csv(&data_dir().join(f)).unwrap();
         for b in PLANTS {
             assert!(r.column_index(&format!("P_{b}")).is_some(), "{f}: P_{b}");

@@ -112,7 +112,7 @@ fn lvl(g: &LevelGain) -> String {
 /// Contingencies, load levels and operating-point samples of the file, in words.
 fn population(records: &[SweepRecord], summary: &GainSummary) -> String {
     let lists: BTreeSet<&[String]> = records.iter().map(|r| r.contingency.as_slice()).collect();
-    let levels: Vec<String> = summary.by_load_scale.iter().map(|g| lvl(g)).collect();
+    let levels: Vec<String> = summary.by_load_scale.iter().map(lvl).collect();
     let mut s = format!(
         "{} distinct contingencies at {} load level{} (λ = {})",
         lists.len(),
@@ -673,7 +673,7 @@ fn plots(
             title: "Switching against each fixed policy (mean over the decisions of a level)"
                 .into(),
             x_desc: x_desc.into(),
-            groups: levels.iter().map(|g| lvl(g)).collect(),
+            groups: levels.iter().map(lvl).collect(),
             series: fixed.iter().map(|p| format!("vs always {p}")).collect(),
             panels: vec![
                 BarPanel {
@@ -765,7 +765,7 @@ fn plots(
         let fig = GroupedBars {
             title: "Win rate per policy set (ties count for each)".into(),
             x_desc: x_desc.into(),
-            groups: levels.iter().map(|g| lvl(g)).collect(),
+            groups: levels.iter().map(lvl).collect(),
             series,
             panels: vec![BarPanel {
                 y_desc: "win rate [%]".into(),

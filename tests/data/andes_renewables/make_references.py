@@ -12,10 +12,11 @@ constant impedance).
 
 Columns: t; delta_<bus> (rad) and omega_<bus> (pu) of every GENROU; V_<bus> (pu) of every
 bus; P_<bus>, Q_<bus> of every REGCA1 (electrical output, pu on the plant's MBASE). Rows:
-every DECIMATE-th step, plus every point within two steps of an event and the last point
+every DECIMATE-th point, plus every point within two steps of an event and the last point
 (ANDES adds points just before and after each event). 8 significant digits.
 """
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -38,10 +39,9 @@ def andes_dyr(raw, dyr):
                 f[4], f[5] = f[5], f[4]
                 line = " ".join(f) + "\n"
         out.append(line)
-    path = out_path = dyr + ".andes.tmp"
-    with open(out_path, "w") as fh:
+    with tempfile.NamedTemporaryFile("w", suffix=".dyr", delete=False) as fh:
         fh.writelines(out)
-    return path
+    return fh.name
 
 
 def main(raw, dyr, scenario, out, tf="20", decimate="4"):
@@ -104,8 +104,9 @@ def main(raw, dyr, scenario, out, tf="20", decimate="4"):
         data += [ts.y[:, ss.REGCA1.Pe.a[i]] * to_mbase, ts.y[:, ss.REGCA1.Qe.a[i]] * to_mbase]
     arr = np.column_stack(data)
     step = int(decimate)
-    k = np.rint(t / h).astype(int)
-    keep = (k % step == 0) & (np.abs(t - k * h) < 1e-9)
+    # By index: ANDES' extra points at the events shift the later times off the h grid.
+    keep = np.zeros(len(t), dtype=bool)
+    keep[::step] = True
     for e in events:
         keep |= np.abs(t - e) <= 2.0 * h + 1e-9
     keep[0] = keep[-1] = True
