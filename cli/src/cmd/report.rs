@@ -113,12 +113,21 @@ fn lvl(g: &LevelGain) -> String {
 fn population(records: &[SweepRecord], summary: &GainSummary) -> String {
     let lists: BTreeSet<&[String]> = records.iter().map(|r| r.contingency.as_slice()).collect();
     let levels: Vec<String> = summary.by_load_scale.iter().map(lvl).collect();
+    let shares = summary
+        .by_load_scale
+        .iter()
+        .any(|g| g.renewable_share.is_some());
+    let (what, sep) = if shares {
+        ("operating point", "; ")
+    } else {
+        ("load level", ", ")
+    };
     let mut s = format!(
-        "{} distinct contingencies at {} load level{} (λ = {})",
+        "{} distinct contingencies at {} {what}{} (λ = {})",
         lists.len(),
         levels.len(),
         if levels.len() == 1 { "" } else { "s" },
-        levels.join(", ")
+        levels.join(sep)
     );
     let samples: BTreeSet<usize> = summary.by_load_scale.iter().map(|g| g.op_samples).collect();
     if records.iter().any(|r| r.op_sample.is_some()) {
