@@ -188,7 +188,7 @@ pub fn n2_matrix(records: &[&SweepRecord], title: &str) -> Option<Svg> {
 
 /// Every decision's gain against its load level (dots), with the mean (bar) and the share
 /// of strict gains above each level.
-pub fn gain_by_load(levels: &[(f64, Vec<f64>)], strict: f64) -> Svg {
+pub fn gain_by_load(levels: &[(String, Vec<f64>)], strict: f64) -> Svg {
     let (w, h) = (760.0, 380.0);
     let (left, right, top, bottom) = (70.0, 20.0, 50.0, 50.0);
     let mut svg = Svg::new(w, h);
@@ -254,7 +254,7 @@ pub fn gain_by_load(levels: &[(f64, Vec<f64>)], strict: f64) -> Svg {
         for (i, &g) in gains.iter().enumerate() {
             // A fixed spread (golden-ratio sequence) so that equal gains do not hide each other.
             let dx = ((i as f64 * 0.618_034).fract() - 0.5) * 2.0 * span;
-            let t = format!("λ = {l:.2}: gain {g:.4}");
+            let t = format!("λ = {l}: gain {g:.4}");
             let c = if g > strict { GAIN } else { Rgb(150, 150, 150) };
             svg.circle(
                 [cx + dx, y(g)],
@@ -290,7 +290,7 @@ pub fn gain_by_load(levels: &[(f64, Vec<f64>)], strict: f64) -> Svg {
         }
         svg.text(
             [cx, h - bottom + 18.0],
-            &format!("λ = {l:.2}"),
+            &format!("λ = {l}"),
             11.0,
             INK,
             Anchor::Middle,
@@ -400,6 +400,7 @@ mod tests {
             contingency: vec![a.into(), b.into()],
             load_scale: 1.0,
             op_sample: None,
+            renewable_share: 0.0,
             outcome,
             t_first_dispatch: gap.map(|_| 2.0),
             experiments: [("I".to_string(), exp.clone()), ("I+LS".to_string(), exp)].into(),
@@ -450,7 +451,7 @@ mod tests {
             2
         );
         assert!(doc_text.contains("saved 3 of 4 (75.0 %)"));
-        let text = gain_by_load(&[(1.0, vec![0.0, 0.2]), (1.1, vec![0.05])], 1e-9).finish();
+        let text = gain_by_load(&[("1.00".into(), vec![0.0, 0.2]), ("1.10".into(), vec![0.05])], 1e-9).finish();
         let doc = roxmltree::Document::parse(&text).unwrap();
         assert_eq!(
             doc.descendants()

@@ -89,13 +89,13 @@ fn maps(
     let mut skipped = 0;
     for g in levels {
         // One operating point per level: the first sample (or the only point).
-        let level = at_level(records, g.load_scale);
+        let level = at_level(records, g);
         let first = level.iter().map(|r| r.op_sample).min().flatten();
         let at: Vec<&SweepRecord> = level.into_iter().filter(|r| r.op_sample == first).collect();
-        let title = format!("N-2 matrix at load scale λ = {}", scale(g.load_scale));
+        let title = format!("N-2 matrix at load scale λ = {}", lvl(g));
         match sweepmap::n2_matrix(&at, &title) {
             Some(svg) => {
-                let file = format!("n2_matrix_{}.svg", scale(g.load_scale).replace('.', "_"));
+                let file = format!("n2_matrix_{}.svg", file_tag(g));
                 svg.save(&out.join(&file))?;
                 emit(&file, &title, md);
             }
@@ -109,9 +109,9 @@ fn maps(
             sweepmap::MATRIX_BRANCHES
         ));
     }
-    let gains: Vec<(f64, Vec<f64>)> = levels
+    let gains: Vec<(String, Vec<f64>)> = levels
         .iter()
-        .map(|g| (g.load_scale, gains_at(records, g.load_scale)))
+        .map(|g| (lvl(g), gains_at(records, g)))
         .collect();
     if gains.iter().any(|(_, g)| !g.is_empty()) {
         sweepmap::gain_by_load(&gains, STRICT_GAIN).save(&out.join("gain_by_load.svg"))?;
@@ -124,7 +124,7 @@ fn maps(
     let several = levels.len() > 1;
     let mut rows = Vec::new();
     for g in levels {
-        let at = at_level(records, g.load_scale);
+        let at = at_level(records, g);
         let mut by: BTreeMap<String, BTreeMap<&'static str, usize>> = BTreeMap::new();
         for r in &at {
             for (k, e) in &r.experiments {
@@ -269,25 +269,48 @@ fn pct(a: usize, b: usize) -> String {
     }
 }
 
-/// The records at load level `l`.
-fn at_level(records: &[SweepRecord], l: f64) -> Vec<&SweepRecord> {
-    records.iter().filter(|r| r.load_scale == l).collect()
+/// The records at level `g`.
+fn at_level<'a>(records: &'a [SweepRecord], g: &LevelGain) -> Vec<&'a SweepRecord> {
+    records.iter().filter(|r| g.holds(r)).collect()
+}
+
+/// A level for tables and plots: its load scale, with its converter share when the sweep
+/// has shares (`1.00, s = 0.20`).
+/// [`lvl`] as a file-name part (`1_00`, `1_00_s0_20`).
+fn file_tag(g: &LevelGain) -> String {
+    let tag = match g.renewable_share {
+        Some(s) => format!("{}_s{}", scale(g.load_scale), scale(s)),
+        None => scale(g.load_scale),
+    };
+    tag.replace('.', "_")
+}
+
+fn lvl(g: &LevelGain) -> String {
+    match g.renewable_share {
+        Some(s) => format!("{}, s = {}", scale(g.load_scale), scale(s)),
+        None => scale(g.load_scale),
+    }
 }
 
 /// Contingencies, load levels and operating-point samples of the file, in words.
 fn population(records: &[SweepRecord], summary: &GainSummary) -> String {
     let lists: BTreeSet<&[String]> = records.iter().map(|r| r.contingency.as_slice()).collect();
-    let levels: Vec<String> = summary
+    let levels: Vec<String> = summary.by_load_scale.iter().map(lvl).collect();
+    let shares = summary
         .by_load_scale
         .iter()
-        .map(|g| scale(g.load_scale))
-        .collect();
+        .any(|g| g.renewable_share.is_some());
+    let (what, sep) = if shares {
+        ("operating point", "; ")
+    } else {
+        ("load level", ", ")
+    };
     let mut s = format!(
-        "{} distinct contingencies at {} load level{} (λ = {})",
+        "{} distinct contingencies at {} {what}{} (λ = {})",
         lists.len(),
         levels.len(),
         if levels.len() == 1 { "" } else { "s" },
-        levels.join(", ")
+        levels.join(sep)
     );
     let samples: BTreeSet<usize> = summary.by_load_scale.iter().map(|g| g.op_samples).collect();
     if records.iter().any(|r| r.op_sample.is_some()) {
@@ -312,7 +335,7 @@ fn outcome_table(records: &[SweepRecord], summary: &GainSummary) -> String {
     }
     let mut s = String::from("## Outcomes (switching over the whole set)\n\n| Outcome |");
     for g in levels {
-        s.push_str(&format!(" λ = {} |", scale(g.load_scale)));
+        s.push_str(&format!(" λ = {} |", lvl(g)));
     }
     let pooled = levels.len() > 1;
     if pooled {
@@ -363,7 +386,7 @@ fn gain_section(summary: &GainSummary) -> String {
     for g in levels {
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-            scale(g.load_scale),
+            lvl(g),
             g.op_samples,
             g.contingencies,
             g.decisions,
@@ -386,7 +409,7 @@ fn gain_section(summary: &GainSummary) -> String {
             any = true;
             s.push_str(&format!(
                 "| {} | {p} | {} | {} | {} | {} | {} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 v.better + v.worse + v.equal,
                 v.better,
                 v.worse,
@@ -410,7 +433,7 @@ fn gain_section(summary: &GainSummary) -> String {
         for (p, n) in paths.iter().take(TOP_PATHS) {
             s.push_str(&format!(
                 "| {} | `{p}` | {n} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 pct(**n, g.decisions)
             ));
         }
@@ -418,7 +441,7 @@ fn gain_section(summary: &GainSummary) -> String {
             let rest: usize = paths[TOP_PATHS..].iter().map(|(_, n)| **n).sum();
             s.push_str(&format!(
                 "| {} | {} other paths | {rest} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 paths.len() - TOP_PATHS,
                 pct(rest, g.decisions)
             ));
@@ -436,7 +459,7 @@ fn gain_section(summary: &GainSummary) -> String {
     s.push_str(&"---|".repeat(lengths.len() + 1));
     s.push('\n');
     for g in levels {
-        s.push_str(&format!("| {} | {} |", scale(g.load_scale), g.decisions));
+        s.push_str(&format!("| {} | {} |", lvl(g), g.decisions));
         for k in &lengths {
             s.push_str(&format!(
                 " {} |",
@@ -494,7 +517,7 @@ fn theorem1_section(records: &[SweepRecord], summary: &GainSummary) -> String {
     let mut rows: Vec<String> = summary
         .by_load_scale
         .iter()
-        .filter_map(|g| theorem1_row(&scale(g.load_scale), &at_level(records, g.load_scale)))
+        .filter_map(|g| theorem1_row(&lvl(g), &at_level(records, g)))
         .collect();
     if rows.is_empty() {
         s.push_str("No contingency needed a decision (or the policy set has one policy).\n\n");
@@ -535,10 +558,7 @@ fn experiment_table(records: &[SweepRecord], summary: &GainSummary) -> String {
     );
     for g in &summary.by_load_scale {
         let mut acc: BTreeMap<String, Acc> = BTreeMap::new();
-        for r in at_level(records, g.load_scale)
-            .into_iter()
-            .filter(|r| decided(r))
-        {
+        for r in at_level(records, g).into_iter().filter(|r| decided(r)) {
             let best = best_value(r);
             let n_best = r
                 .experiments
@@ -560,7 +580,7 @@ fn experiment_table(records: &[SweepRecord], summary: &GainSummary) -> String {
             let n = a.n.max(1) as f64;
             s.push_str(&format!(
                 "| {} | {k} | {} | {:.4} | {:.0} | {} | {} | {} |\n",
-                scale(g.load_scale),
+                lvl(g),
                 a.n,
                 a.value / n,
                 a.served / n,
@@ -592,8 +612,12 @@ fn runtime_table(records: &[SweepRecord], summary: &GainSummary) -> String {
             .push(r);
         groups.entry("all".into()).or_default().push(r);
         if several {
+            let at = match summary.by_load_scale.iter().find(|g| g.holds(r)) {
+                Some(g) => lvl(g),
+                None => scale(r.load_scale),
+            };
             groups
-                .entry(format!("all at λ = {}", scale(r.load_scale)))
+                .entry(format!("all at λ = {at}"))
                 .or_default()
                 .push(r);
         }
@@ -664,6 +688,7 @@ fn budget_section(
             || b.contingency != r.contingency
             || b.load_scale != r.load_scale
             || b.op_sample != r.op_sample
+            || b.renewable_share != r.renewable_share
         {
             bail!(
                 "{}: record {} is another task ({} at λ = {} vs {} at λ = {}): not the same list",
@@ -724,9 +749,9 @@ fn budget_section(
     Ok(s)
 }
 
-/// The within-contingency gains of the decisions at level `l`, as `summarise` counts them.
-fn gains_at(records: &[SweepRecord], l: f64) -> Vec<f64> {
-    at_level(records, l)
+/// The within-contingency gains of the decisions at level `g`, as `summarise` counts them.
+fn gains_at(records: &[SweepRecord], g: &LevelGain) -> Vec<f64> {
+    at_level(records, g)
         .into_iter()
         .filter(|r| is_decision(r))
         .map(|r| r.theorem1_gap.unwrap_or(0.0))
@@ -739,7 +764,7 @@ fn emit(file: &str, alt: &str, md: &mut String) {
 
 fn level_label(g: &LevelGain, several: bool) -> String {
     if several {
-        format!("λ = {}: ", scale(g.load_scale))
+        format!("λ = {}: ", lvl(g))
     } else {
         String::new()
     }
@@ -754,11 +779,25 @@ fn plots(
     let levels = &summary.by_load_scale;
     let several = levels.len() > 1;
     md.push_str("## Plots\n\n");
+    // A sweep over converter shares at one load scale is plotted against the share.
+    let by_share = levels.iter().all(|g| g.renewable_share.is_some())
+        && levels.iter().all(|g| g.load_scale == levels[0].load_scale);
+    let x_of = |g: &LevelGain| match (by_share, g.renewable_share) {
+        (true, Some(s)) => s,
+        _ => g.load_scale,
+    };
+    let x_desc = if by_share {
+        "renewable share s"
+    } else if levels.iter().any(|g| g.renewable_share.is_some()) {
+        "load scale λ, renewable share s"
+    } else {
+        "load scale λ"
+    };
 
     // Gain plots.
     let share = MarkedLine {
         title: "Decisions with a strict gain of switching (V_switch > max_i V_i)".into(),
-        x_desc: "load scale λ".into(),
+        x_desc: x_desc.into(),
         y_desc: "strict-gain share of decisions [%]".into(),
         y_range: Some((0.0, 105.0)),
         points: levels
@@ -766,7 +805,7 @@ fn plots(
             .filter(|g| g.decisions > 0)
             .map(|g| {
                 (
-                    g.load_scale,
+                    x_of(g),
                     100.0 * g.strict_gain_share,
                     format!("{}/{}", g.strict_gain, g.decisions),
                 )
@@ -786,10 +825,10 @@ fn plots(
             (
                 format!(
                     "λ = {}: V_switch − max_i V_i ({} decisions)",
-                    scale(g.load_scale),
+                    lvl(g),
                     g.decisions
                 ),
-                gains_at(records, g.load_scale),
+                gains_at(records, g),
             )
         })
         .collect();
@@ -825,8 +864,8 @@ fn plots(
         let fig = GroupedBars {
             title: "Switching against each fixed policy (mean over the decisions of a level)"
                 .into(),
-            x_desc: "load scale λ".into(),
-            groups: levels.iter().map(|g| scale(g.load_scale)).collect(),
+            x_desc: x_desc.into(),
+            groups: levels.iter().map(lvl).collect(),
             series: fixed.iter().map(|p| format!("vs always {p}")).collect(),
             panels: vec![
                 BarPanel {
@@ -855,7 +894,7 @@ fn plots(
     let mut served: BTreeMap<String, Vec<(String, Vec<f64>)>> = BTreeMap::new();
     let mut wins: BTreeMap<String, Vec<f64>> = BTreeMap::new();
     for (j, g) in levels.iter().enumerate() {
-        let at: Vec<&SweepRecord> = at_level(records, g.load_scale)
+        let at: Vec<&SweepRecord> = at_level(records, g)
             .into_iter()
             .filter(|r| decided(r))
             .collect();
@@ -917,8 +956,8 @@ fn plots(
             .collect();
         let fig = GroupedBars {
             title: "Win rate per policy set (ties count for each)".into(),
-            x_desc: "load scale λ".into(),
-            groups: levels.iter().map(|g| scale(g.load_scale)).collect(),
+            x_desc: x_desc.into(),
+            groups: levels.iter().map(lvl).collect(),
             series,
             panels: vec![BarPanel {
                 y_desc: "win rate [%]".into(),

@@ -20,7 +20,7 @@ use policy_switch::{
 
 use super::Outcome;
 use crate::args::{EngineArgs, ReproduceArgs, SwitchArgs};
-use crate::engine::{progress, single_load_scale, Common, OpNoise};
+use crate::engine::{progress, single_load_scale, single_renewable_share, Common, OpNoise};
 use crate::netdraw::{self, Diagram};
 use crate::plot::{save, Panel, TrajectoryFigure};
 use crate::progress::Progress;
@@ -68,6 +68,7 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
     // Nominal point, the stress grid (at most), stressed point, report.
     let meter = Progress::new(STRESS_GRID.count() + 3, "steps");
     let note = |msg: &str| meter.note(&format!("[{:7.2} s] {msg}", t0.elapsed().as_secs_f64()));
+    let share = single_renewable_share(&args.engine)?;
     let run = |name, load_scale| -> anyhow::Result<Scenario> {
         scenario(
             &common,
@@ -75,7 +76,11 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
             &dyn_data,
             &contingency,
             name,
-            load_scale,
+            OperatingPoint {
+                load_scale,
+                op_sample: None,
+                renewable_share: share,
+            },
             &subsets,
             &cfg,
             true,
@@ -84,7 +89,7 @@ pub fn run_reproduce(args: &ReproduceArgs) -> anyhow::Result<Outcome> {
     let mut scenarios = vec![run("nominal", nominal_scale)?];
     meter.inc("nominal point");
     note("nominal point done; searching the stressed point");
-    let search = stress_search(&common, &case, &dyn_data, &contingency, &meter)?;
+    let search = stress_search(&common, &case, &dyn_data, &contingency, share, &meter)?;
     meter.set_total(search.tried.len() + 3);
     if let Some(l) = search.found {
         scenarios.push(run("stressed", l)?);
@@ -137,7 +142,11 @@ pub fn run_switch(args: &SwitchArgs) -> anyhow::Result<Outcome> {
         &dyn_data,
         &args.event,
         "given",
-        single_load_scale(&args.engine)?,
+        OperatingPoint {
+            load_scale: single_load_scale(&args.engine)?,
+            op_sample: None,
+            renewable_share: single_renewable_share(&args.engine)?,
+        },
         &subsets,
         &cfg,
         args.enumerate,
@@ -209,15 +218,12 @@ fn scenario(
     dyn_data: &DynamicData,
     contingency: &[EventSpec],
     name: &'static str,
-    load_scale: f64,
+    point: OperatingPoint,
     subsets: &[Vec<usize>],
     cfg: &SwitchConfig,
     enumerate: bool,
 ) -> anyhow::Result<Scenario> {
-    let point = OperatingPoint {
-        load_scale,
-        op_sample: None,
-    };
+    let load_scale = point.load_scale;
     let base = common.base(case, dyn_data, point, OpNoise::OFF)?;
     let world = base.world(contingency.to_vec())?;
     let mut w = world.worker()?;
@@ -265,6 +271,7 @@ fn stress_search(
     case: &Case,
     dyn_data: &DynamicData,
     contingency: &[EventSpec],
+    renewable_share: f64,
     meter: &Progress,
 ) -> anyhow::Result<StressSearch> {
     let mut search = StressSearch {
@@ -277,6 +284,7 @@ fn stress_search(
         let point = OperatingPoint {
             load_scale,
             op_sample: None,
+            renewable_share,
         };
         let mut base = match common.base(case, dyn_data, point, OpNoise::OFF) {
             Ok(b) => b,
