@@ -7,11 +7,10 @@
 //! within 0.03 s of the switching instant are left out. `-- --nocapture` prints the gaps
 //! recorded in docs/validation.md.
 
+
 use std::path::{Path, PathBuf};
 
-use dae_solver::DaeProblem;
-use grid_model::dynamics::build::{build, BuildError, BuiltModel, DynamicOptions};
-use grid_model::dynamics::device::fd_jacobian;
+use grid_model::dynamics::build::{build, BuildError, DynamicOptions};
 use grid_model::dynamics::event::EventSpec;
 use grid_model::dynamics::sim::{SimOptions, Simulation};
 use grid_model::dynamics::trajectory::Trajectory;
@@ -19,6 +18,9 @@ use grid_model::dynamics::Var;
 use grid_model::io::dyr::{parse_dyr, read_dyr};
 use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
+
+mod common;
+use common::{psse_rows, check_init_and_jacobians};
 
 const TOL_DELTA: f64 = 0.01;
 const TOL_V: f64 = 0.002;
@@ -41,7 +43,7 @@ fn run(model: &str, raw: &str, dyr: &str, trip: &str) -> (Trajectory, Vec<&'stat
     for w in &built.warnings {
         eprintln!("  warning: {w}");
     }
-    check_init_and_jacobians(&built);
+    check_init_and_jacobians(&built, (1e-8, 1e-6));
     let models = built.dae.devices().iter().map(|d| d.model()).collect();
     // PSS/E's step; PSSE_H overrides it for convergence studies.
     let h = std::env::var("PSSE_H")
@@ -58,55 +60,6 @@ fn run(model: &str, raw: &str, dyr: &str, trip: &str) -> (Trajectory, Vec<&'stat
     let mut traj = Trajectory::default();
     sim.run_recording(20.0, &mut traj).unwrap();
     (traj, models)
-}
-
-/// The whole DAE is at rest at the initial point, and every device's analytic local Jacobian
-/// matches central differences at a point moved off equilibrium (so limits and gates sit on
-/// one side).
-fn check_init_and_jacobians(built: &BuiltModel) {
-    let dae = &built.dae;
-    let (mut f, mut g) = (vec![0.0; dae.n_diff()], vec![0.0; dae.n_alg()]);
-    dae.residual(0.0, &built.x0, &built.y0, &mut f, &mut g);
-    let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let gmax = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(
-        fmax < 1e-8 && gmax < 1e-6,
-        "residual at init: |f| {fmax:e}, |g| {gmax:e}"
-    );
-    for d in dae.devices() {
-        let ports = d.ports();
-        let z: Vec<f64> = ports
-            .inputs
-            .iter()
-            .enumerate()
-            .map(|(k, v)| {
-                let base = match *v {
-                    Var::X(i) => built.x0[i],
-                    Var::Y(i) => built.y0[i],
-                };
-                base + 1e-3 * (1.0 + 0.37 * k as f64) * if k % 2 == 0 { 1.0 } else { -1.0 }
-            })
-            .collect();
-        let n = z.len() * ports.outputs.len();
-        let (mut ana, mut fd) = (vec![f64::NAN; n], vec![0.0; n]);
-        d.jacobian(0.0, &z, &mut ana);
-        fd_jacobian(d.as_ref(), 0.0, &z, &mut fd);
-        let gap = ana
-            .iter()
-            .zip(&fd)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs() / (1.0 + b.abs())));
-        assert!(gap < 1e-4, "{}: Jacobian vs FD gap {gap:e}", d.model());
-    }
-}
-
-/// Rows of a header-less PSS/E result CSV.
-fn psse_rows(path: &Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect()
 }
 
 /// Largest `|map(ours(t)) − theirs(t)|` over PSS/E's time points away from the trip.

@@ -2,6 +2,7 @@
 //! opened at 1 s; machine at bus 102 against an infinite bus). These decide conventions where
 //! PSS/E and ANDES differ, such as the swing equation's power-versus-torque form.
 
+
 use std::path::{Path, PathBuf};
 
 use grid_model::dynamics::build::{build, DynamicOptions};
@@ -12,6 +13,9 @@ use grid_model::dynamics::trajectory::Trajectory;
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
+
+mod common;
+use common::{psse_rows};
 
 fn dir(model: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -40,16 +44,6 @@ fn run(model: &str, dyr: &str, swing: SwingForm) -> Trajectory {
     let mut traj = Trajectory::default();
     sim.run_recording(20.0, &mut traj).unwrap();
     traj
-}
-
-/// Reads a header-less PSS/E result CSV: rows of numbers.
-fn psse_rows(path: &Path) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect())
-        .collect()
 }
 
 /// Largest gap between column `ours` and PSS/E column `theirs` (times `scale`), away from

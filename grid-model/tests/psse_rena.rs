@@ -10,17 +10,18 @@
 //! within 0.03 s of the switching instant are left out. `-- --nocapture` prints the rows of
 //! docs/validation.md.
 
+
 use std::path::{Path, PathBuf};
 
-use dae_solver::DaeProblem;
-use grid_model::dynamics::build::{build, BuiltModel, DynamicOptions};
-use grid_model::dynamics::device::fd_jacobian;
+use grid_model::dynamics::build::{build, DynamicOptions};
 use grid_model::dynamics::event::EventSpec;
 use grid_model::dynamics::sim::{SimOptions, Simulation};
-use grid_model::dynamics::Var;
 use grid_model::io::dyr::read_dyr;
 use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
+
+mod common;
+use common::{psse_rows, check_init_and_jacobians};
 
 const TOL_V: f64 = 0.002;
 const TOL_PQ: f64 = 0.01;
@@ -43,7 +44,7 @@ fn run(dyr: &str, t_end: f64) -> (Vec<Sample>, Vec<&'static str>) {
     for w in &built.warnings {
         eprintln!("  warning: {w}");
     }
-    check_init_and_jacobians(&built);
+    check_init_and_jacobians(&built, (1e-10, 1e-10));
     let models: Vec<&'static str> = built.dae.devices().iter().map(|d| d.model()).collect();
     let conv = built
         .dae
@@ -74,58 +75,6 @@ fn run(dyr: &str, t_end: f64) -> (Vec<Sample>, Vec<&'static str>) {
     })
     .unwrap();
     (out, models)
-}
-
-/// The DAE is at rest at the initial point, and every device's analytic local Jacobian
-/// matches forward differences at a point moved off equilibrium.
-fn check_init_and_jacobians(built: &BuiltModel) {
-    let dae = &built.dae;
-    let (mut f, mut g) = (vec![0.0; dae.n_diff()], vec![0.0; dae.n_alg()]);
-    dae.residual(0.0, &built.x0, &built.y0, &mut f, &mut g);
-    let fmax = f.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let gmax = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    assert!(
-        fmax < 1e-10 && gmax < 1e-10,
-        "residual at init: |f| {fmax:e}, |g| {gmax:e}"
-    );
-    for d in dae.devices() {
-        let ports = d.ports();
-        let z: Vec<f64> = ports
-            .inputs
-            .iter()
-            .enumerate()
-            .map(|(k, v)| {
-                let base = match *v {
-                    Var::X(i) => built.x0[i],
-                    Var::Y(i) => built.y0[i],
-                };
-                base + 1e-3 * (1.0 + 0.37 * k as f64) * if k % 2 == 0 { 1.0 } else { -1.0 }
-            })
-            .collect();
-        let n = z.len() * ports.outputs.len();
-        let (mut ana, mut fd) = (vec![f64::NAN; n], vec![0.0; n]);
-        d.jacobian(0.0, &z, &mut ana);
-        fd_jacobian(d.as_ref(), 0.0, &z, &mut fd);
-        let gap = ana
-            .iter()
-            .zip(&fd)
-            .fold(0.0f64, |m, (a, b)| m.max((a - b).abs() / (1.0 + b.abs())));
-        assert!(gap < 1e-4, "{}: Jacobian vs FD gap {gap:e}", d.model());
-    }
-}
-
-/// Rows of a PSS/E result CSV (a header line, if any, skipped).
-fn psse_rows(name: &str) -> Vec<Vec<f64>> {
-    std::fs::read_to_string(dir().join(name))
-        .unwrap()
-        .lines()
-        .filter_map(|l| {
-            l.split(',')
-                .map(|v| v.trim().parse().ok())
-                .collect::<Option<Vec<f64>>>()
-        })
-        .filter(|r| !r.is_empty())
-        .collect()
 }
 
 /// Linear interpolation of column `c` of `s` at `t`.
@@ -175,7 +124,7 @@ fn plant_q_control_with_and_without_frequency_flag_matches_psse() {
             "REFFLAG 0, FFLAG 1",
         ),
     ] {
-        let rows = psse_rows(csv);
+        let rows = psse_rows(&dir().join(csv));
         let (s, models) = run(dyr, 5.0);
         assert_models(&models);
         let (gv, tv) = gap(&s, 3, &rows, 3);
@@ -214,7 +163,7 @@ fn plant_voltage_control_matches_psse_under_every_local_flag() {
             "REFFLAG 1, VFLAG 1, QFLAG 1",
         ),
     ] {
-        let rows = psse_rows(csv);
+        let rows = psse_rows(&dir().join(csv));
         let (s, models) = run(dyr, t_end);
         assert_models(&models);
         let (gv, tv) = gap(&s, 3, &rows, 2);
