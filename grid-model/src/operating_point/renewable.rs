@@ -34,6 +34,10 @@ pub const REGCA1_VALUES: [f64; 15] = [
     0.0, 0.02, 10.0, 0.9, 0.4, 1.22, 1.2, 0.9, 0.5, -1.3, 0.2, 0.0, 100.0, -100.0, 0.0,
 ];
 
+/// MBASE (MVA) of the plant of the PSS/E example set (RENA's unit at bus 103), the rating
+/// its REPCA1 voltage-loop gains were set for.
+pub const EXAMPLE_MBASE: f64 = 100.0;
+
 /// Converter current limit `Imax` (pu on MBASE), the PSS/E example set's.
 pub const IMAX: f64 = 1.11;
 /// Reactive power limits of the example set (pu on MBASE), widened per unit to hold its
@@ -82,8 +86,19 @@ pub fn reeca1_values(pmax: f64, q0: f64) -> Vec<f64> {
 /// `Tp 0.25`, `femax/femin ±99`, `Pmin 0`, `Tg 0.1`; with the unit's `PMAX`, the WECC
 /// governor-response deadband `fdbd ±0.0006` pu (36 mHz) and 5 % droop both ways
 /// (`Ddn = Dup = 20`; the example's 0 and ±0.01 pu would switch frequency response off).
-pub fn repca1_values(pmax: f64, q0: f64, branch: (u32, u32, u32)) -> Vec<f64> {
+///
+/// The voltage PI gains `Kp 18`, `Ki 5` are the example's in MVar per pu of voltage error
+/// for its plant of [`EXAMPLE_MBASE`] MVA, so on a plant of `mbase` MVA they are scaled by
+/// `EXAMPLE_MBASE / mbase` (pu on MBASE). Unscaled, a 1684 MVA plant at IEEE 39's bus 38 gets
+/// 17 times the example's reactive gain and its voltage loop oscillates (docs/models/repca1.md,
+/// "Gains and plant rating").
+pub fn repca1_values(pmax: f64, q0: f64, branch: (u32, u32, u32), mbase: f64) -> Vec<f64> {
     let (qmax, qmin) = (0.43f64.max(q0), (-0.43f64).min(q0));
+    let scale = if mbase.is_finite() && mbase > 0.0 {
+        EXAMPLE_MBASE / mbase
+    } else {
+        1.0
+    };
     vec![
         0.0,
         f64::from(branch.0),
@@ -93,8 +108,8 @@ pub fn repca1_values(pmax: f64, q0: f64, branch: (u32, u32, u32)) -> Vec<f64> {
         1.0,
         1.0, // BUSR, BUS1, BUS2, CKTID, VCFlag, RefFlag, Fflag
         0.02,
-        18.0,
-        5.0,
+        18.0 * scale,
+        5.0 * scale,
         0.0,
         0.05, // Tfltr, Kp, Ki, Tft, Tfv
         0.0,
@@ -304,7 +319,7 @@ pub fn plant_records(case: &Case, g: usize) -> Vec<DyrRecord> {
     [
         (CONVERTER_MODEL, REGCA1_VALUES.to_vec()),
         (ELECTRICAL_CONTROL_MODEL, reeca1_values(pmax, q0)),
-        (PLANT_CONTROL_MODEL, repca1_values(pmax, q0, branch)),
+        (PLANT_CONTROL_MODEL, repca1_values(pmax, q0, branch, gen.mbase)),
     ]
     .into_iter()
     .map(|(model, values)| {

@@ -24,12 +24,20 @@ import andes
 
 
 def andes_dyr(raw, dyr):
-    """The DYR with each REPCA1's monitored branch (BUS1, BUS2) in the RAW's from–to order:
-    ANDES finds the line only in that order (and orients the flow away from the plant bus
-    itself), while PSS/E and gridswitch read the flow from BUS1 towards BUS2 at BUS1, so the
-    transform writes the plant's bus first."""
+    """The DYR translated for ANDES' REPCA1:
+    - each monitored branch (BUS1, BUS2) in the RAW's from–to order: ANDES finds the line
+      only in that order (and orients the flow away from the plant bus itself), while PSS/E
+      and gridswitch read the flow from BUS1 towards BUS2 at BUS1, so the transform writes
+      the plant's bus first;
+    - the voltage PI gains Kp, Ki multiplied by MBASE/SBASE: PSS/E's REPCA1 works in pu on
+      the plant's MBASE, ANDES 2.0.0's has no base of its own (no Sn) and works in pu on the
+      system base, so the same numbers would be MBASE/SBASE times weaker there. The other
+      REPCA1 values are passed unchanged (see README.md: the droop Ddn/Dup and the limits
+      Qmax/Qmin, Pmax/Pmin keep ANDES' system-base, increment meaning)."""
     ss = andes.load(raw, setup=False, no_output=True, default_config=True)
     pairs = set(zip(ss.Line.bus1.v, ss.Line.bus2.v))
+    mbase = {int(b): sn for b, sn in zip(ss.PV.bus.v, ss.PV.Sn.v)}
+    sbase = ss.config.mva
     out = []
     for line in open(dyr):
         f = line.split()
@@ -37,7 +45,11 @@ def andes_dyr(raw, dyr):
             b1, b2 = int(f[4]), int(f[5])
             if (b1, b2) not in pairs and (b2, b1) in pairs:
                 f[4], f[5] = f[5], f[4]
-                line = " ".join(f) + "\n"
+            k = mbase[int(f[0])] / sbase
+            # Fields: bus, model, id, 7 ICONs, then Tfltr (10), Kp (11), Ki (12).
+            f[11] = repr(float(f[11]) * k)
+            f[12] = repr(float(f[12]) * k)
+            line = " ".join(f) + "\n"
         out.append(line)
     with tempfile.NamedTemporaryFile("w", suffix=".dyr", delete=False) as fh:
         fh.writelines(out)
