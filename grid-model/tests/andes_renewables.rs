@@ -4,11 +4,11 @@
 //! the synchronous unit at 33 (frequency response through REPCA1), and a branch trip.
 //!
 //! The committed DYR is checked against the transform's output, so the references stay the
-//! transform's. The three comparisons fail today by wide margins (each `#[ignore]` gives the
-//! figures; `cargo test -p grid-model --test andes_renewables -- --ignored` runs them):
-//! after every event our plants (h-reec's REECA1/REPCA1) raise P above PMAX and Q while
-//! their bus voltage rises to 1.10–1.25 pu, where ANDES holds the voltage inside REPCA1's
-//! deadband.
+//! transform's; make_references.py translates it for ANDES' REPCA1, which works in pu on the
+//! system base with increment outputs where PSS/E's works on MBASE with total outputs
+//! (tests/data/andes_renewables/README.md). The generator trip matches. The branch trip
+//! misses on the plants' P only and the fault run stops at the clearing (each `#[ignore]` gives
+//! the figures; `cargo test -p grid-model --test andes_renewables -- --ignored` runs them).
 
 use std::path::PathBuf;
 
@@ -181,7 +181,7 @@ fn check(reference: &str, events: &[&str], event_times: &[f64], skip: &[&str]) {
 }
 
 #[test]
-#[ignore = "fails against ANDES 2.0.0 (2026-12-18, h-reec at ff179ed): max |ΔV| 0.55 pu at 38, plant |ΔP| 0.22, |ΔQ| 0.60 pu, |Δω| 2.8e-3; \
+#[ignore = "our run stops at the clearing (1.083 s): Newton divergence of the re-initialisation, residual 16.5 after 2 iterations; \
             see tests/data/andes_renewables/README.md"]
 fn fault_next_to_a_plant_matches_andes() {
     check(
@@ -193,14 +193,12 @@ fn fault_next_to_a_plant_matches_andes() {
 }
 
 #[test]
-#[ignore = "fails against ANDES 2.0.0 (2026-12-18, h-reec at ff179ed): max |ΔV| 0.21 pu at 38, plant |ΔP| 0.18, |ΔQ| 0.19 pu, |Δω| 8.7e-4; our plants exceed PMAX and drift to 1.10 pu; \
-            see tests/data/andes_renewables/README.md"]
 fn generator_trip_matches_andes() {
     check("gentrip33.csv", &["gentrip:33:1.0"], &[1.0], &["33"]);
 }
 
 #[test]
-#[ignore = "fails against ANDES 2.0.0 (2026-12-18, h-reec at ff179ed): max |ΔV| 0.27 pu at 38, plant |ΔP| 0.19, |ΔQ| 0.21 pu, |Δω| 4.9e-3; \
+#[ignore = "fails against ANDES 2.0.0 (2026-12-18) on the plants' P only: |ΔP| 2.3e-2 pu (plant 36 lowers P faster after the trip), |ΔQ| 6.8e-3, |ΔV| 6.0e-3, |Δω| 4.5e-4; \
             see tests/data/andes_renewables/README.md"]
 fn branch_trip_matches_andes() {
     check("trip21-22.csv", &["trip:21-22:1.0"], &[1.0], &[]);

@@ -29,15 +29,22 @@ def andes_dyr(raw, dyr):
       only in that order (and orients the flow away from the plant bus itself), while PSS/E
       and gridswitch read the flow from BUS1 towards BUS2 at BUS1, so the transform writes
       the plant's bus first;
-    - the voltage PI gains Kp, Ki multiplied by MBASE/SBASE: PSS/E's REPCA1 works in pu on
-      the plant's MBASE, ANDES 2.0.0's has no base of its own (no Sn) and works in pu on the
-      system base, so the same numbers would be MBASE/SBASE times weaker there. The other
-      REPCA1 values are passed unchanged (see README.md: the droop Ddn/Dup and the limits
-      Qmax/Qmin, Pmax/Pmin keep ANDES' system-base, increment meaning)."""
+    - PSS/E's REPCA1 works in pu on the plant's MBASE and its PI outputs are the total
+      Pref and Qext; ANDES 2.0.0's has no base of its own (no Sn), works in pu on the system
+      base, and its PI outputs are increments added to the electrical control's initial
+      Pref, Qref (its states start at 0). So, with k = MBASE/SBASE and the plant's
+      power-flow P0, Q0 (system base): Kp, Ki, Ddn, Dup times k; Qmax, Qmin → k·Q − Q0;
+      Pmax, Pmin → k·P − P0. The other values are ratios of pu to pu (Kpg, Kig, the
+      deadbands and error limits) or times, passed unchanged."""
     ss = andes.load(raw, setup=False, no_output=True, default_config=True)
     pairs = set(zip(ss.Line.bus1.v, ss.Line.bus2.v))
     mbase = {int(b): sn for b, sn in zip(ss.PV.bus.v, ss.PV.Sn.v)}
     sbase = ss.config.mva
+    ss.setup()
+    ss.PFlow.config.tol = 1e-10
+    if not ss.PFlow.run():
+        raise SystemExit("power flow failed")
+    pq0 = {int(b): (p, q) for b, p, q in zip(ss.PV.bus.v, ss.PV.p.v, ss.PV.q.v)}
     out = []
     for line in open(dyr):
         f = line.split()
@@ -46,9 +53,15 @@ def andes_dyr(raw, dyr):
             if (b1, b2) not in pairs and (b2, b1) in pairs:
                 f[4], f[5] = f[5], f[4]
             k = mbase[int(f[0])] / sbase
-            # Fields: bus, model, id, 7 ICONs, then Tfltr (10), Kp (11), Ki (12).
-            f[11] = repr(float(f[11]) * k)
-            f[12] = repr(float(f[12]) * k)
+            p0, q0 = pq0[int(f[0])]
+            # Fields: bus, model, id, 7 ICONs, then the CONs from Tfltr (10): Kp 11, Ki 12,
+            # Qmax 23, Qmin 24, Pmax 32, Pmin 33, Ddn 35, Dup 36.
+            for j in (11, 12, 35, 36):
+                f[j] = repr(float(f[j]) * k)
+            for j in (23, 24):
+                f[j] = repr(float(f[j]) * k - float(q0))
+            for j in (32, 33):
+                f[j] = repr(float(f[j]) * k - float(p0))
             line = " ".join(f) + "\n"
         out.append(line)
     with tempfile.NamedTemporaryFile("w", suffix=".dyr", delete=False) as fh:
