@@ -55,6 +55,11 @@ pub struct AdvanceInfo {
     pub stopped_early: bool,
 }
 
+/// Iteration cap of the re-initialisation Newton (at least [`Options::max_iterations`]).
+const REINIT_MAX_ITERATIONS: usize = 50;
+/// Step halvings per re-initialisation iteration.
+const REINIT_BACKTRACKS: usize = 8;
+
 /// The equations Newton solves, fixing the differential rows.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Mode {
@@ -480,7 +485,16 @@ impl Integrator {
         honest: bool,
     ) -> Result<usize, DaeError> {
         let o = &self.opts;
+        let reinit = matches!(mode, Mode::Reinit);
         let (max_iter, max_stale) = (o.max_iterations, o.max_stale_iterations);
+        // Re-initialisation starts from the pre-event network, possibly far from the
+        // solution (a fault cleared next to a converter at its current limit): damped
+        // Newton with more iterations instead of the step's divergence test.
+        let max_iter = if reinit {
+            max_iter.max(REINIT_MAX_ITERATIONS)
+        } else {
+            max_iter
+        };
         let (contraction, divergence, res_tol) =
             (o.contraction_threshold, o.divergence_rate, o.residual_tol);
         if !same_coeff(self.lu_coeff, mode.coeff()) {
@@ -521,7 +535,7 @@ impl Integrator {
                 self.lu_valid = false;
                 continue;
             }
-            if uses == 0 && iters > 1 && rate > divergence {
+            if !reinit && uses == 0 && iters > 1 && rate > divergence {
                 return Err(self.diverged(state, t1, iters, rnorm));
             }
             for (z, d) in self.z.iter_mut().zip(&self.dz) {
@@ -529,7 +543,11 @@ impl Integrator {
             }
             uses += 1;
             prev_norm = norm;
-            rnorm = self.eval_residual(p, state, t1, mode)?;
+            if reinit {
+                rnorm = self.damped_reinit_residual(p, state, t1, mode, rnorm)?;
+            } else {
+                rnorm = self.eval_residual(p, state, t1, mode)?;
+            }
             if rate.is_finite() {
                 self.lu_rate = rate;
             }
@@ -541,6 +559,34 @@ impl Integrator {
             }
         }
         Err(self.diverged(state, t1, iters, rnorm))
+    }
+
+    /// After a full re-initialisation step `dz` was added to `z`: the residual max-norm
+    /// there, halving the step (up to [`REINIT_BACKTRACKS`] times) while the residual is
+    /// not finite or larger than `before`. Keeps the last step tried when none reduces it
+    /// (the next iteration starts from there with a fresh Jacobian).
+    fn damped_reinit_residual<P: DaeProblem + ?Sized>(
+        &mut self,
+        p: &P,
+        state: &DaeState,
+        t1: f64,
+        mode: Mode,
+        before: f64,
+    ) -> Result<f64, DaeError> {
+        let mut scale = 1.0;
+        let mut last = self.eval_residual(p, state, t1, mode);
+        for _ in 0..REINIT_BACKTRACKS {
+            match &last {
+                Ok(r) if *r <= before => break,
+                _ => {}
+            }
+            scale *= 0.5;
+            for (z, d) in self.z.iter_mut().zip(&self.dz) {
+                *z -= scale * d;
+            }
+            last = self.eval_residual(p, state, t1, mode);
+        }
+        last
     }
 
     /// A factorisation held for [`Options::refresh_age`] steps that still contracts slower

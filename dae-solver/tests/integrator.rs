@@ -517,3 +517,36 @@ fn default_newton_tolerances_stay_well_below_the_discretisation_error() {
         "{newton} vs {discretisation}"
     );
 }
+
+/// `x' = −x`, `0 = atan(y − x)`: undamped Newton on atan diverges from |y − x| > 1.39
+/// (each step overshoots further), as a re-initialisation does when the network jumps far.
+struct AtanOutput;
+impl DaeProblem for AtanOutput {
+    fn n_diff(&self) -> usize {
+        1
+    }
+    fn n_alg(&self) -> usize {
+        1
+    }
+    fn residual(&self, _t: f64, x: &[f64], y: &[f64], f: &mut [f64], g: &mut [f64]) {
+        f[0] = -x[0];
+        g[0] = (y[0] - x[0]).atan();
+    }
+    fn jacobian_pattern(&self, p: &mut Vec<(usize, usize)>) {
+        p.extend_from_slice(&[(0, 0), (1, 0), (1, 1)]);
+    }
+    fn jacobian_values(&self, _t: f64, x: &[f64], y: &[f64], v: &mut [f64]) {
+        let d = 1.0 / (1.0 + (y[0] - x[0]).powi(2));
+        v.copy_from_slice(&[-1.0, -d, d]);
+    }
+}
+
+#[test]
+fn reinitialization_from_far_away_converges_by_damped_newton() {
+    // Undamped: 3 → −9.5 → 124 → …; the damped iteration reaches y = x.
+    let mut s = DaeState::new(0.0, vec![1.0], vec![4.0]);
+    let mut integ = Integrator::new(&AtanOutput, Options::default()).unwrap();
+    integ.reinitialize(&AtanOutput, &mut s).unwrap();
+    assert!((s.y[0] - 1.0).abs() < 1e-8, "y = {}", s.y[0]);
+    assert_eq!(s.x[0], 1.0, "x held");
+}
