@@ -7,7 +7,7 @@
 //! transform's; make_references.py translates it for ANDES' REPCA1, which works in pu on the
 //! system base with increment outputs where PSS/E's works on MBASE with total outputs
 //! (tests/data/andes_renewables/README.md). The generator trip matches. The branch trip
-//! misses on the plants' P only and the fault run stops at the clearing (each `#[ignore]` gives
+//! misses on the plants' P only and the fault in the recovery after clearing (each `#[ignore]` gives
 //! the figures; `cargo test -p grid-model --test andes_renewables -- --ignored` runs them).
 
 use std::path::PathBuf;
@@ -181,8 +181,8 @@ fn check(reference: &str, events: &[&str], event_times: &[f64], skip: &[&str]) {
 }
 
 #[test]
-#[ignore = "our run stops at the clearing (1.083 s): Newton divergence of the re-initialisation, residual 16.5 after 2 iterations; \
-            see tests/data/andes_renewables/README.md"]
+#[ignore = "fails against ANDES 2.0.0 (2026-12-18) in the recovery after clearing (1.083–1.3 s): |ΔP| 0.18, |ΔQ| 5.4e-2, |ΔV| 4.9e-2 (V_29), |Δω| 6.7e-4; \
+            within 6e-3 in P from 1.5 s; see tests/data/andes_renewables/README.md"]
 fn fault_next_to_a_plant_matches_andes() {
     check(
         "fault29.csv",

@@ -319,7 +319,10 @@ pub fn plant_records(case: &Case, g: usize) -> Vec<DyrRecord> {
     [
         (CONVERTER_MODEL, REGCA1_VALUES.to_vec()),
         (ELECTRICAL_CONTROL_MODEL, reeca1_values(pmax, q0)),
-        (PLANT_CONTROL_MODEL, repca1_values(pmax, q0, branch, gen.mbase)),
+        (
+            PLANT_CONTROL_MODEL,
+            repca1_values(pmax, q0, branch, gen.mbase),
+        ),
     ]
     .into_iter()
     .map(|(model, values)| {
