@@ -24,12 +24,27 @@ import andes
 
 
 def andes_dyr(raw, dyr):
-    """The DYR with each REPCA1's monitored branch (BUS1, BUS2) in the RAW's from–to order:
-    ANDES finds the line only in that order (and orients the flow away from the plant bus
-    itself), while PSS/E and gridswitch read the flow from BUS1 towards BUS2 at BUS1, so the
-    transform writes the plant's bus first."""
+    """The DYR translated for ANDES' REPCA1:
+    - each monitored branch (BUS1, BUS2) in the RAW's from–to order: ANDES finds the line
+      only in that order (and orients the flow away from the plant bus itself), while PSS/E
+      and gridswitch read the flow from BUS1 towards BUS2 at BUS1, so the transform writes
+      the plant's bus first;
+    - PSS/E's REPCA1 works in pu on the plant's MBASE and its PI outputs are the total
+      Pref and Qext; ANDES 2.0.0's has no base of its own (no Sn), works in pu on the system
+      base, and its PI outputs are increments added to the electrical control's initial
+      Pref, Qref (its states start at 0). So, with k = MBASE/SBASE and the plant's
+      power-flow P0, Q0 (system base): Kp, Ki, Ddn, Dup times k; Qmax, Qmin → k·Q − Q0;
+      Pmax, Pmin → k·P − P0. The other values are ratios of pu to pu (Kpg, Kig, the
+      deadbands and error limits) or times, passed unchanged."""
     ss = andes.load(raw, setup=False, no_output=True, default_config=True)
     pairs = set(zip(ss.Line.bus1.v, ss.Line.bus2.v))
+    mbase = {int(b): sn for b, sn in zip(ss.PV.bus.v, ss.PV.Sn.v)}
+    sbase = ss.config.mva
+    ss.setup()
+    ss.PFlow.config.tol = 1e-10
+    if not ss.PFlow.run():
+        raise SystemExit("power flow failed")
+    pq0 = {int(b): (p, q) for b, p, q in zip(ss.PV.bus.v, ss.PV.p.v, ss.PV.q.v)}
     out = []
     for line in open(dyr):
         f = line.split()
@@ -37,7 +52,17 @@ def andes_dyr(raw, dyr):
             b1, b2 = int(f[4]), int(f[5])
             if (b1, b2) not in pairs and (b2, b1) in pairs:
                 f[4], f[5] = f[5], f[4]
-                line = " ".join(f) + "\n"
+            k = mbase[int(f[0])] / sbase
+            p0, q0 = pq0[int(f[0])]
+            # Fields: bus, model, id, 7 ICONs, then the CONs from Tfltr (10): Kp 11, Ki 12,
+            # Qmax 23, Qmin 24, Pmax 32, Pmin 33, Ddn 35, Dup 36.
+            for j in (11, 12, 35, 36):
+                f[j] = repr(float(f[j]) * k)
+            for j in (23, 24):
+                f[j] = repr(float(f[j]) * k - float(q0))
+            for j in (32, 33):
+                f[j] = repr(float(f[j]) * k - float(p0))
+            line = " ".join(f) + "\n"
         out.append(line)
     with tempfile.NamedTemporaryFile("w", suffix=".dyr", delete=False) as fh:
         fh.writelines(out)
