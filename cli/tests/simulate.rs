@@ -70,7 +70,9 @@ fn writes_the_trajectory_columns_and_summary() {
 fn a_collapse_is_a_typed_outcome_with_the_last_state_written() {
     let (raw, dyr) = ieee39();
     let (csv, json) = (tmp("collapse.csv"), tmp("collapse.json"));
-    // All loads constant power, then tripled at three buses: a voltage collapse.
+    // All loads constant power, then five times as large at three buses: the network has no
+    // solution after the event (×3 still has one, at 0.13–0.24 pu, which the damped
+    // re-initialisation Newton finds).
     let out = gridswitch(&[
         "simulate",
         raw.to_str().unwrap(),
@@ -79,11 +81,11 @@ fn a_collapse_is_a_typed_outcome_with_the_last_state_written() {
         "--conl",
         "0,0,0,0",
         "--event",
-        "load:4:1:3",
+        "load:4:1:5",
         "--event",
-        "load:7:1:3",
+        "load:7:1:5",
         "--event",
-        "load:8:1:3",
+        "load:8:1:5",
         "--tf",
         "3",
         "--out",
