@@ -7,8 +7,8 @@ mod html;
 mod netdraw;
 mod output;
 mod plot;
-mod results_parquet;
 mod progress;
+mod results_parquet;
 mod svg;
 mod sweepmap;
 

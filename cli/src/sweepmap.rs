@@ -451,7 +451,11 @@ mod tests {
             2
         );
         assert!(doc_text.contains("saved 3 of 4 (75.0 %)"));
-        let text = gain_by_load(&[("1.00".into(), vec![0.0, 0.2]), ("1.10".into(), vec![0.05])], 1e-9).finish();
+        let text = gain_by_load(
+            &[("1.00".into(), vec![0.0, 0.2]), ("1.10".into(), vec![0.05])],
+            1e-9,
+        )
+        .finish();
         let doc = roxmltree::Document::parse(&text).unwrap();
         assert_eq!(
             doc.descendants()

@@ -2,7 +2,6 @@
 //! opened at 1 s; machine at bus 102 against an infinite bus). These decide conventions where
 //! PSS/E and ANDES differ, such as the swing equation's power-versus-torque form.
 
-
 use std::path::{Path, PathBuf};
 
 use grid_model::dynamics::build::{build, DynamicOptions};
@@ -15,7 +14,7 @@ use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
 
 mod common;
-use common::{psse_rows};
+use common::psse_rows;
 
 fn dir(model: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -10,7 +10,6 @@
 //! within 0.03 s of the switching instant are left out. `-- --nocapture` prints the rows of
 //! docs/validation.md.
 
-
 use std::path::{Path, PathBuf};
 
 use grid_model::dynamics::build::{build, DynamicOptions};
@@ -21,7 +20,7 @@ use grid_model::io::psse_raw::read_raw;
 use grid_model::powerflow::{solve_ac, PfOptions};
 
 mod common;
-use common::{psse_rows, check_init_and_jacobians};
+use common::{check_init_and_jacobians, psse_rows};
 
 const TOL_V: f64 = 0.002;
 const TOL_PQ: f64 = 0.01;
