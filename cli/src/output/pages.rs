@@ -19,9 +19,11 @@ use parquet::schema::types::Type;
 
 use super::pq;
 
-/// zstd level of the pages (1, as the tiled writer; the low bytes of solver output are
-/// noise, so higher levels gain little).
-const ZSTD_LEVEL: i32 = 1;
+/// zstd level of the pages. The low bytes of solver output are noise, so higher levels
+/// gain little; at −1 zstd no longer tries Huffman codes on the literals, which never won on
+/// trajectories: IEEE 39's file is byte for byte the one level 1 writes, for 27 % fewer
+/// instructions in the writer (docs/BENCHMARKS.md).
+const ZSTD_LEVEL: i32 = -1;
 
 /// The compressed pages of one column in the current row group.
 struct Chunk {
@@ -51,10 +53,44 @@ pub(super) struct PageStream<W: Write + Send> {
     /// Compressed bytes held in `chunks`.
     held: usize,
     memory_bytes: usize,
+    /// Packs this thread's columns of a page.
+    packer: Packer,
+}
+
+/// Encodes and compresses one column of a page at a time, with buffers and a zstd context
+/// of its own.
+struct Packer {
     zstd: zstd::bulk::Compressor<'static>,
     /// One column of the page as bits, and byte-stream split.
     column: Vec<u64>,
     split: Vec<u8>,
+}
+
+impl Packer {
+    fn new() -> io::Result<Self> {
+        Ok(Packer {
+            zstd: zstd::bulk::Compressor::new(ZSTD_LEVEL)?,
+            column: Vec::new(),
+            split: Vec::new(),
+        })
+    }
+
+    /// Column `c` of the row-major `rows` (`w` columns), `BYTE_STREAM_SPLIT` and compressed.
+    fn pack(&mut self, rows: &[f64], w: usize, c: usize) -> io::Result<Vec<u8>> {
+        let n = rows.len() / w;
+        self.split.resize(8 * n, 0);
+        self.column.resize(n, 0);
+        for (v, row) in self.column.iter_mut().zip(rows.chunks_exact(w)) {
+            *v = row[c].to_bits();
+        }
+        // Byte k of every value, then byte k + 1: one pass per stream vectorises.
+        for (k, stream) in self.split.chunks_exact_mut(n).enumerate() {
+            for (d, v) in stream.iter_mut().zip(&self.column) {
+                *d = (v >> (8 * k)) as u8;
+            }
+        }
+        self.zstd.compress(&self.split)
+    }
 }
 
 impl<W: Write + Send> PageStream<W> {
@@ -78,9 +114,7 @@ impl<W: Write + Send> PageStream<W> {
             group_rows: 0,
             held: 0,
             memory_bytes,
-            zstd: zstd::bulk::Compressor::new(ZSTD_LEVEL)?,
-            column: Vec::new(),
-            split: Vec::new(),
+            packer: Packer::new()?,
         })
     }
 
@@ -96,7 +130,7 @@ impl<W: Write + Send> PageStream<W> {
 
     /// Writes the rows left, the last row group and the footer.
     pub(super) fn finish(mut self) -> io::Result<()> {
-        self.end_page()?;
+        self.end_last_page()?;
         if self.group_rows > 0 {
             self.end_group()?;
         }
@@ -106,43 +140,72 @@ impl<W: Write + Send> PageStream<W> {
 
     /// Compresses the gathered rows into one page per column.
     fn end_page(&mut self) -> io::Result<()> {
-        let (w, n) = (self.width, self.cur.len() / self.width);
-        if n == 0 {
+        let w = self.width;
+        if self.cur.is_empty() {
             return Ok(());
         }
-        self.split.resize(8 * n, 0);
-        self.column.resize(n, 0);
         for c in 0..w {
-            for (v, row) in self.column.iter_mut().zip(self.cur.chunks_exact(w)) {
-                *v = row[c].to_bits();
-            }
-            // Byte k of every value, then byte k + 1: one pass per stream vectorises.
-            for (k, stream) in self.split.chunks_exact_mut(n).enumerate() {
-                for (d, v) in stream.iter_mut().zip(&self.column) {
-                    *d = (v >> (8 * k)) as u8;
-                }
-            }
-            let packed = self.zstd.compress(&self.split)?;
-            let page = Page::DataPageV2 {
-                buf: packed.into(),
-                num_values: n as u32,
-                encoding: Encoding::BYTE_STREAM_SPLIT,
-                num_nulls: 0,
-                num_rows: n as u32,
-                def_levels_byte_len: 0,
-                rep_levels_byte_len: 0,
-                is_compressed: true,
-                statistics: None,
-            };
-            let chunk = &mut self.chunks[c];
-            let spec = SerializedPageWriter::new(&mut chunk.out)
-                .write_page(CompressedPage::new(page, 8 * n))
-                .map_err(pq)?;
-            chunk.uncompressed += spec.uncompressed_size as i64;
-            self.held += spec.bytes_written as usize;
+            let packed = self.packer.pack(&self.cur, w, c)?;
+            self.add_page(c, packed)?;
         }
+        self.close_page()
+    }
+
+    /// [`Self::end_page`] for the rows left at close, half of the columns on a second thread:
+    /// the simulation has ended, so its core is free, and these rows are all that keeps the
+    /// run from finishing.
+    fn end_last_page(&mut self) -> io::Result<()> {
+        let w = self.width;
+        if self.cur.len() < 2 * w || w < 2 {
+            return self.end_page();
+        }
+        let half = w / 2;
+        let cur = &self.cur;
+        let first = &mut self.packer;
+        let (mine, theirs) = std::thread::scope(|s| {
+            let other = s.spawn(move || -> io::Result<Vec<Vec<u8>>> {
+                let mut packer = Packer::new()?;
+                (half..w).map(|c| packer.pack(cur, w, c)).collect()
+            });
+            let mine: io::Result<Vec<Vec<u8>>> = (0..half).map(|c| first.pack(cur, w, c)).collect();
+            let theirs = other
+                .join()
+                .unwrap_or_else(|_| Err(io::Error::other("a Parquet compression thread panicked")));
+            (mine, theirs)
+        });
+        for (c, packed) in mine?.into_iter().chain(theirs?).enumerate() {
+            self.add_page(c, packed)?;
+        }
+        self.close_page()
+    }
+
+    /// Appends one compressed page of the gathered rows to column `c`'s chunk.
+    fn add_page(&mut self, c: usize, packed: Vec<u8>) -> io::Result<()> {
+        let n = self.cur.len() / self.width;
+        let page = Page::DataPageV2 {
+            buf: packed.into(),
+            num_values: n as u32,
+            encoding: Encoding::BYTE_STREAM_SPLIT,
+            num_nulls: 0,
+            num_rows: n as u32,
+            def_levels_byte_len: 0,
+            rep_levels_byte_len: 0,
+            is_compressed: true,
+            statistics: None,
+        };
+        let chunk = &mut self.chunks[c];
+        let spec = SerializedPageWriter::new(&mut chunk.out)
+            .write_page(CompressedPage::new(page, 8 * n))
+            .map_err(pq)?;
+        chunk.uncompressed += spec.uncompressed_size as i64;
+        self.held += spec.bytes_written as usize;
+        Ok(())
+    }
+
+    /// Ends the page whose columns [`Self::add_page`] stored, and the row group when full.
+    fn close_page(&mut self) -> io::Result<()> {
+        self.group_rows += self.cur.len() / self.width;
         self.cur.clear();
-        self.group_rows += n;
         if self.held >= self.memory_bytes {
             self.end_group()?;
         }

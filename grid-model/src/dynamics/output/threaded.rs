@@ -10,11 +10,14 @@ use std::thread::JoinHandle;
 
 use super::Sink;
 
-/// Values (f64) per chunk handed to the writer thread.
-const CHUNK_VALUES: usize = 32 << 10;
+/// Values (f64) per chunk handed to the writer thread: small, because the rows of the last
+/// chunk are written after the simulation ends (a chunk of 32 k values left 4–5 ms of
+/// IEEE 39's Parquet to do after the run), large enough that a hand-over (a wake-up of the
+/// thread) costs little beside the rows it carries.
+const CHUNK_VALUES: usize = 8 << 10;
 
 /// Chunks queued for the writer thread before [`Threaded::row`] waits for it.
-pub const IN_FLIGHT: usize = 2;
+pub const IN_FLIGHT: usize = 8;
 
 enum Msg {
     Begin(Vec<String>),
