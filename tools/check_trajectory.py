@@ -2,7 +2,8 @@
 """Reads `gridswitch simulate` trajectories (CSV and/or Parquet) with pandas and pyarrow and
 checks them: a `t` column first, non-decreasing times, finite values, and, given a CSV and a
 Parquet file of the same run, identical columns and values (CSV numbers are shortest
-round-trip, so equality is exact). Prints the Parquet file metadata.
+round-trip, so equality is exact; with `--out-precision f32` both hold the values rounded to
+float32, compared as float32). Prints the Parquet file metadata.
 
     python3 tools/check_trajectory.py traj.csv traj.parquet
 
@@ -63,6 +64,12 @@ def main(paths):
             sys.exit(f"{p0} and {p} have different columns")
         if a.shape != b.shape:
             sys.exit(f"{p0} and {p} differ in shape: {a.shape} vs {b.shape}")
+        # `--out-precision f32`: Parquet holds float32 channels, the CSV their shortest f32
+        # digits, which round back to the same float32.
+        single = [c for c in a.columns if "float32" in (str(a[c].dtype), str(b[c].dtype))]
+        if single:
+            a = a.astype({c: "float32" for c in single})
+            b = b.astype({c: "float32" for c in single})
         na = a.to_numpy()
         nb = b.to_numpy()
         same = (na == nb) | ((na != na) & (nb != nb))

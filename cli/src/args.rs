@@ -92,6 +92,10 @@ pub struct SimulateArgs {
     /// of their own (same files; for measuring the writers' cost).
     #[arg(long)]
     pub out_inline: bool,
+    /// Width of the channel values in `--out` files: `f64` (the computed values, exactly) or
+    /// `f32` (rounded to single precision, as PSS/E's channel files; `t` stays `f64`).
+    #[arg(long, value_enum, default_value_t = OutPrecision::F64)]
+    pub out_precision: OutPrecision,
     /// Plot of rotor speeds and bus voltages (`.svg` or `.png`).
     #[arg(long)]
     pub plot: Option<PathBuf>,
@@ -118,6 +122,24 @@ pub struct SimulateArgs {
     /// (docs/sweeps.md, "Renewable share").
     #[arg(long, default_value_t = 0.0)]
     pub renewable_share: f64,
+}
+
+/// Width of trajectory values (`--out-precision`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OutPrecision {
+    /// Double precision: the computed values, exactly.
+    F64,
+    /// Single precision: each value rounded to the nearest `f32`.
+    F32,
+}
+
+impl From<OutPrecision> for grid_model::dynamics::output::Precision {
+    fn from(p: OutPrecision) -> Self {
+        match p {
+            OutPrecision::F64 => Self::F64,
+            OutPrecision::F32 => Self::F32,
+        }
+    }
 }
 
 /// Swing-equation form.

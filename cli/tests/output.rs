@@ -92,6 +92,51 @@ fn csv_and_parquet_hold_the_same_values() {
 }
 
 #[test]
+fn f32_output_holds_the_f64_run_rounded_to_f32() {
+    let (csv64, csv32, pq32) = (tmp("d.csv"), tmp("s.csv"), tmp("s.parquet"));
+    let channels = ["--channels", "omega,V:16-19,pe:30"];
+    let run = |extra: &[&str]| {
+        let out = simulate(&[&channels[..], extra].concat());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    run(&["--out", csv64.to_str().unwrap()]);
+    let (p32, c32) = (pq32.to_str().unwrap(), csv32.to_str().unwrap());
+    run(&["--out-precision", "f32", "--out", p32, "--out", c32]);
+    let (names, exact) = read_csv(&csv64);
+    let text = std::fs::read_to_string(&csv32).unwrap();
+    let reader = SerializedFileReader::new(std::fs::File::open(&pq32).unwrap()).unwrap();
+    let kv = reader
+        .metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .unwrap();
+    let precision = kv.iter().find(|k| k.key == "precision").unwrap();
+    assert_eq!(precision.value.as_deref(), Some("f32"));
+    assert_eq!(reader.metadata().file_metadata().num_rows() as usize, exact.len());
+    assert_eq!(text.lines().count(), exact.len() + 1);
+    let rows = reader.get_row_iter(None).unwrap();
+    for ((r, rec), line) in rows.enumerate().zip(text.lines().skip(1)) {
+        let cells: Vec<&str> = line.split(',').collect();
+        for (c, (_, f)) in rec.unwrap().get_column_iter().enumerate() {
+            let want = exact[r][c];
+            match f {
+                Field::Double(t) if c == 0 => assert_eq!(t.to_bits(), want.to_bits()),
+                Field::Float(v) => {
+                    let cell: f32 = cells[c].parse().unwrap();
+                    assert_eq!(v.to_bits(), (want as f32).to_bits(), "{}", names[c]);
+                    assert_eq!(cell.to_bits(), v.to_bits(), "CSV {}", names[c]);
+                }
+                other => panic!("{}: {other:?}", names[c]),
+            }
+        }
+    }
+}
+
+#[test]
 fn out_every_keeps_event_instants() {
     let csv = tmp("thin.csv");
     let out = simulate(&[

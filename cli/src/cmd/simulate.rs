@@ -176,7 +176,10 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     let sinks = args
         .out
         .iter()
-        .map(|p| crate::output::open_sink(p, &metadata, !args.out_inline))
+        .map(|p| {
+            let precision = args.out_precision.into();
+            crate::output::open_sink(p, &metadata, precision, !args.out_inline)
+        })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let mut plot_rows = Decimated::new(&["omega_", "V_"], 2000);
     let mut streams = Vec::new();
@@ -383,6 +386,10 @@ fn file_metadata(
         ("events", events.join(";")),
         ("channels", channels.to_string()),
         ("step", ryu::Buffer::new().format(step).to_string()),
+        (
+            "precision",
+            format!("{:?}", args.out_precision).to_ascii_lowercase(),
+        ),
         ("tf", ryu::Buffer::new().format(tf).to_string()),
         (
             "load_scale",

@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::Context;
-use grid_model::dynamics::output::{CsvSink, Sink, Threaded};
+use grid_model::dynamics::output::{CsvSink, Precision, Sink, Threaded};
 use parquet::basic::{Compression, Encoding, Repetition, Type as Physical, ZstdLevel};
-use parquet::data_type::DoubleType;
+use parquet::column::writer::ColumnWriter;
+use parquet::data_type::{DoubleType, FloatType};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
 use parquet::file::writer::SerializedFileWriter;
@@ -39,11 +40,12 @@ const MIN_PAGE_ROWS: usize = 256;
 const MAX_PAGE_ROWS: usize = 512;
 
 /// Opens a trajectory file: `.parquet` (or `.pq`) for Parquet with `metadata` as file
-/// key-value metadata, anything else CSV. With `threaded`, the file is written on its own
-/// thread ([`Threaded`]).
+/// key-value metadata, anything else CSV; channel values at `precision`. With `threaded`,
+/// the file is written on its own thread ([`Threaded`]).
 pub fn open_sink(
     path: &Path,
     metadata: &[(String, String)],
+    precision: Precision,
     threaded: bool,
 ) -> anyhow::Result<Box<dyn Sink>> {
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
@@ -55,9 +57,10 @@ pub fn open_sink(
         Some("parquet" | "pq") => {
             let mut spill = path.as_os_str().to_owned();
             spill.push(format!(".spill-{}", std::process::id()));
-            Box::new(ParquetSink::new(file, metadata.to_vec()).spill_to(spill.into()))
+            let sink = ParquetSink::new(file, metadata.to_vec()).with_precision(precision);
+            Box::new(sink.spill_to(spill.into()))
         }
-        _ => Box::new(CsvSink::new(file)),
+        _ => Box::new(CsvSink::new(file).with_precision(precision)),
     };
     Ok(if threaded {
         Box::new(Threaded::new(sink).context("cannot start the writer thread")?)
@@ -66,8 +69,8 @@ pub fn open_sink(
     })
 }
 
-/// A Parquet writer of trajectory rows: one `DOUBLE` column per channel after `t`, zstd,
-/// `BYTE_STREAM_SPLIT`.
+/// A Parquet writer of trajectory rows: one `DOUBLE` column per channel after `t` (`FLOAT`
+/// with [`Precision::F32`]; `t` stays `DOUBLE`), zstd, `BYTE_STREAM_SPLIT`.
 ///
 /// Up to [`STREAM_MAX_WIDTH`] columns, pages are compressed as their rows arrive and row
 /// groups hold about [`STREAM_GROUP_BYTES`] compressed ([`pages`]). Wider tables get one row
@@ -81,6 +84,7 @@ pub struct ParquetSink<W: io::Write + Send> {
     stream: Option<pages::PageStream<W>>,
     stream_max_width: usize,
     metadata: Vec<(String, String)>,
+    precision: Precision,
     schema: Option<Arc<Type>>,
     /// Columns, `t` included.
     width: usize,
@@ -116,6 +120,23 @@ impl Tile {
     }
 }
 
+/// Writes `values` to a `DOUBLE` or `FLOAT` column (rounded to `f32` through `narrow`).
+fn write_values(
+    col: &mut parquet::file::writer::SerializedColumnWriter<'_>,
+    values: &[f64],
+    narrow: &mut Vec<f32>,
+) -> io::Result<()> {
+    if matches!(col.untyped(), ColumnWriter::FloatColumnWriter(_)) {
+        narrow.clear();
+        narrow.extend(values.iter().map(|&v| v as f32));
+        col.typed::<FloatType>().write_batch(narrow, None, None)
+    } else {
+        col.typed::<DoubleType>().write_batch(values, None, None)
+    }
+    .map(drop)
+    .map_err(pq)
+}
+
 fn pq(e: parquet::errors::ParquetError) -> io::Error {
     io::Error::other(e)
 }
@@ -129,6 +150,7 @@ impl<W: io::Write + Send> ParquetSink<W> {
             stream: None,
             stream_max_width: STREAM_MAX_WIDTH,
             metadata,
+            precision: Precision::F64,
             schema: None,
             width: 1,
             tile_rows: 1,
@@ -158,6 +180,12 @@ impl<W: io::Write + Send> ParquetSink<W> {
     #[cfg(test)]
     pub fn tiles_only(mut self) -> Self {
         self.stream_max_width = 0;
+        self
+    }
+
+    /// Channel columns stored at `precision` (before [`Sink::begin`]).
+    pub fn with_precision(mut self, precision: Precision) -> Self {
+        self.precision = precision;
         self
     }
 
@@ -228,13 +256,12 @@ impl<W: io::Write + Send> ParquetSink<W> {
             // Every tile in memory: each column is written straight from its tiles.
             let mut rg = writer.next_row_group().map_err(pq)?;
             let mut c = 0;
+            let mut narrow = Vec::new();
             while let Some(mut col) = rg.next_column().map_err(pq)? {
-                let typed = col.typed::<DoubleType>();
                 for tile in &self.tiles {
                     if let Tile::Memory { rows, values } = tile {
-                        typed
-                            .write_batch(&values[c * rows..(c + 1) * rows], None, None)
-                            .map_err(pq)?;
+                        let v = &values[c * rows..(c + 1) * rows];
+                        write_values(&mut col, v, &mut narrow)?;
                     }
                 }
                 col.close().map_err(pq)?;
@@ -244,6 +271,7 @@ impl<W: io::Write + Send> ParquetSink<W> {
         } else if total > 0 {
             let group = (BLOCK_BYTES / (8 * total)).clamp(1, self.width);
             let mut block = vec![0.0; group * total];
+            let mut narrow = Vec::new();
             let mut rg = writer.next_row_group().map_err(pq)?;
             let mut c = 0;
             while let Some(mut col) = rg.next_column().map_err(pq)? {
@@ -252,9 +280,8 @@ impl<W: io::Write + Send> ParquetSink<W> {
                     let g = group.min(self.width - c);
                     self.gather(c, g, total, &mut block)?;
                 }
-                col.typed::<DoubleType>()
-                    .write_batch(&block[j * total..(j + 1) * total], None, None)
-                    .map_err(pq)?;
+                let v = &block[j * total..(j + 1) * total];
+                write_values(&mut col, v, &mut narrow)?;
                 col.close().map_err(pq)?;
                 c += 1;
             }
@@ -337,8 +364,16 @@ impl<W: io::Write + Send> Sink for ParquetSink<W> {
             return Err(io::Error::other("Parquet writer started twice"));
         }
         let mut fields = Vec::with_capacity(names.len() + 1);
-        for n in std::iter::once("t").chain(names.iter().map(String::as_str)) {
-            let f = Type::primitive_type_builder(n, Physical::DOUBLE)
+        let channel = match self.precision {
+            Precision::F64 => Physical::DOUBLE,
+            Precision::F32 => Physical::FLOAT,
+        };
+        for (i, n) in std::iter::once("t")
+            .chain(names.iter().map(String::as_str))
+            .enumerate()
+        {
+            let physical = if i == 0 { Physical::DOUBLE } else { channel };
+            let f = Type::primitive_type_builder(n, physical)
                 .with_repetition(Repetition::REQUIRED)
                 .build()
                 .map_err(pq)?;
@@ -400,7 +435,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("x.parquet");
         let names = vec!["omega_30".to_string(), "V_1".to_string()];
-        let mut sink = open_sink(&path, &[("case".into(), "ieee39".into())], false).unwrap();
+        let meta = [("case".into(), "ieee39".into())];
+        let mut sink = open_sink(&path, &meta, Precision::F64, false).unwrap();
         sink.begin(&names).unwrap();
         let rows: Vec<(f64, [f64; 2])> = (0..5000)
             .map(|k| {
@@ -455,7 +491,8 @@ mod tests {
                     .get_column_iter()
                     .map(|(_, f)| match f {
                         Field::Double(v) => *v,
-                        other => panic!("not a double: {other:?}"),
+                        Field::Float(v) => f64::from(*v),
+                        other => panic!("not a float: {other:?}"),
                     })
                     .collect()
             })
@@ -537,6 +574,41 @@ mod tests {
             let groups = reader.metadata().num_row_groups();
             assert_eq!(groups > 1, many, "{groups} row groups");
             assert_same_bits(&read_rows(&path), &rows);
+        }
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn f32_channels_read_back_as_the_values_rounded_to_f32() {
+        let dir = std::env::temp_dir().join(format!("gs-f32-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("f.parquet");
+        let (names, rows) = seven_channels();
+        let rounded: Vec<Vec<f64>> = rows
+            .iter()
+            .map(|r| {
+                let channels = r[1..].iter().map(|&v| f64::from(v as f32));
+                std::iter::once(r[0]).chain(channels).collect()
+            })
+            .collect();
+        for tiles in [false, true] {
+            let mut sink = ParquetSink::new(File::create(&path).unwrap(), Vec::new())
+                .with_precision(Precision::F32)
+                .with_budget(16 << 10, 4 << 10);
+            if tiles {
+                sink = sink.tiles_only();
+            }
+            sink.begin(&names).unwrap();
+            for r in &rows {
+                sink.row(r[0], &r[1..]).unwrap();
+            }
+            sink.finish().unwrap();
+            let reader = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+            let schema = reader.metadata().file_metadata().schema_descr_ptr();
+            let types: Vec<_> = schema.columns().iter().map(|c| c.physical_type()).collect();
+            assert_eq!(types[0], Physical::DOUBLE, "t stays DOUBLE");
+            assert!(types[1..].iter().all(|&p| p == Physical::FLOAT));
+            assert_same_bits(&read_rows(&path), &rounded);
         }
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -40,7 +40,7 @@ impl Chunk {
     }
 }
 
-/// A Parquet file of `DOUBLE` columns written a page of rows at a time.
+/// A Parquet file of `DOUBLE` and `FLOAT` columns written a page of rows at a time.
 pub(super) struct PageStream<W: Write + Send> {
     writer: SerializedFileWriter<W>,
     width: usize,
@@ -55,6 +55,8 @@ pub(super) struct PageStream<W: Write + Send> {
     memory_bytes: usize,
     /// Packs this thread's columns of a page.
     packer: Packer,
+    /// Bytes of a value of each column (8 for `DOUBLE`, 4 for `FLOAT`).
+    bytes: Vec<usize>,
 }
 
 /// Encodes and compresses one column of a page at a time, with buffers and a zstd context
@@ -75,13 +77,17 @@ impl Packer {
         })
     }
 
-    /// Column `c` of the row-major `rows` (`w` columns), `BYTE_STREAM_SPLIT` and compressed.
-    fn pack(&mut self, rows: &[f64], w: usize, c: usize) -> io::Result<Vec<u8>> {
+    /// Column `c` of the row-major `rows` (`w` columns) as `bytes`-byte floats (8: `DOUBLE`,
+    /// 4: `FLOAT`), `BYTE_STREAM_SPLIT` and compressed.
+    fn pack(&mut self, rows: &[f64], w: usize, c: usize, bytes: usize) -> io::Result<Vec<u8>> {
         let n = rows.len() / w;
-        self.split.resize(8 * n, 0);
+        self.split.resize(bytes * n, 0);
         self.column.resize(n, 0);
-        for (v, row) in self.column.iter_mut().zip(rows.chunks_exact(w)) {
-            *v = row[c].to_bits();
+        let values = self.column.iter_mut().zip(rows.chunks_exact(w));
+        if bytes == 4 {
+            values.for_each(|(v, row)| *v = (row[c] as f32).to_bits().into());
+        } else {
+            values.for_each(|(v, row)| *v = row[c].to_bits());
         }
         // Byte k of every value, then byte k + 1: one pass per stream vectorises.
         for (k, stream) in self.split.chunks_exact_mut(n).enumerate() {
@@ -94,7 +100,7 @@ impl Packer {
 }
 
 impl<W: Write + Send> PageStream<W> {
-    /// A writer of `schema` (a group of required `DOUBLE` columns) into `out`, with pages of
+    /// A writer of `schema` (a group of required `DOUBLE` or `FLOAT` columns) into `out`, with pages of
     /// `page_rows` rows and row groups of about `memory_bytes` compressed bytes.
     pub(super) fn new(
         out: W,
@@ -104,7 +110,14 @@ impl<W: Write + Send> PageStream<W> {
         memory_bytes: usize,
     ) -> io::Result<Self> {
         let writer = SerializedFileWriter::new(out, schema, Arc::new(props)).map_err(pq)?;
-        let width = writer.schema_descr().num_columns();
+        let descr = writer.schema_descr();
+        let width = descr.num_columns();
+        let bytes = (0..width)
+            .map(|c| match descr.column(c).physical_type() {
+                parquet::basic::Type::FLOAT => 4,
+                _ => 8,
+            })
+            .collect();
         Ok(PageStream {
             writer,
             width,
@@ -115,6 +128,7 @@ impl<W: Write + Send> PageStream<W> {
             held: 0,
             memory_bytes,
             packer: Packer::new()?,
+            bytes,
         })
     }
 
@@ -145,7 +159,7 @@ impl<W: Write + Send> PageStream<W> {
             return Ok(());
         }
         for c in 0..w {
-            let packed = self.packer.pack(&self.cur, w, c)?;
+            let packed = self.packer.pack(&self.cur, w, c, self.bytes[c])?;
             self.add_page(c, packed)?;
         }
         self.close_page()
@@ -160,14 +174,17 @@ impl<W: Write + Send> PageStream<W> {
             return self.end_page();
         }
         let half = w / 2;
-        let cur = &self.cur;
+        let (cur, bytes) = (&self.cur, &self.bytes);
         let first = &mut self.packer;
         let (mine, theirs) = std::thread::scope(|s| {
             let other = s.spawn(move || -> io::Result<Vec<Vec<u8>>> {
                 let mut packer = Packer::new()?;
-                (half..w).map(|c| packer.pack(cur, w, c)).collect()
+                (half..w)
+                    .map(|c| packer.pack(cur, w, c, bytes[c]))
+                    .collect()
             });
-            let mine: io::Result<Vec<Vec<u8>>> = (0..half).map(|c| first.pack(cur, w, c)).collect();
+            let mine: io::Result<Vec<Vec<u8>>> =
+                (0..half).map(|c| first.pack(cur, w, c, bytes[c])).collect();
             let theirs = other
                 .join()
                 .unwrap_or_else(|_| Err(io::Error::other("a Parquet compression thread panicked")));
@@ -195,7 +212,7 @@ impl<W: Write + Send> PageStream<W> {
         };
         let chunk = &mut self.chunks[c];
         let spec = SerializedPageWriter::new(&mut chunk.out)
-            .write_page(CompressedPage::new(page, 8 * n))
+            .write_page(CompressedPage::new(page, self.bytes[c] * n))
             .map_err(pq)?;
         chunk.uncompressed += spec.uncompressed_size as i64;
         self.held += spec.bytes_written as usize;

@@ -1,10 +1,11 @@
 //! Streamed CSV: header `t,<names>`, one line per row, numbers in their shortest
 //! round-trip form (`zmij`, the same digits as `ryu`), so reading a file back gives the
-//! written values exactly.
+//! written values exactly: the computed `f64`s, or with [`Precision::F32`] the channel values
+//! rounded to `f32` (read back as `f32`).
 
 use std::io::{self, Write};
 
-use super::Sink;
+use super::{Precision, Sink};
 
 /// Bytes a [`CsvSink`] gathers before it writes them out.
 const CHUNK: usize = 128 << 10;
@@ -15,6 +16,7 @@ pub struct CsvSink<W: Write> {
     out: W,
     buf: Vec<u8>,
     fmt: zmij::Buffer,
+    precision: Precision,
 }
 
 impl<W: Write> CsvSink<W> {
@@ -24,7 +26,14 @@ impl<W: Write> CsvSink<W> {
             out,
             buf: Vec::with_capacity(CHUNK + 4096),
             fmt: zmij::Buffer::new(),
+            precision: Precision::F64,
         }
+    }
+
+    /// Channel values written at `precision` (`t` stays `f64`).
+    pub fn with_precision(mut self, precision: Precision) -> Self {
+        self.precision = precision;
+        self
     }
 
     /// The underlying writer (after [`Sink::finish`], everything is in it).
@@ -58,7 +67,11 @@ impl<W: Write> Sink for CsvSink<W> {
         self.buf.extend_from_slice(self.fmt.format(t).as_bytes());
         for &v in values {
             self.buf.push(b',');
-            self.buf.extend_from_slice(self.fmt.format(v).as_bytes());
+            let text = match self.precision {
+                Precision::F64 => self.fmt.format(v),
+                Precision::F32 => self.fmt.format(v as f32),
+            };
+            self.buf.extend_from_slice(text.as_bytes());
         }
         self.buf.push(b'\n');
         self.spill()

@@ -15,6 +15,18 @@ pub use channels::{parse_spec, resolve, ChannelError, ChannelSet, Sampler, DEFAU
 pub use csv::CsvSink;
 pub use threaded::Threaded;
 
+/// Width of the channel values a trajectory file stores; `t` is always `f64`, so event
+/// instants stay exact.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Precision {
+    /// The computed values, exactly.
+    #[default]
+    F64,
+    /// Each value rounded to the nearest `f32` (relative error ≤ 6e-8), as PSS/E's channel
+    /// files store them: half the bytes before compression.
+    F32,
+}
+
 /// A destination of trajectory rows.
 pub trait Sink {
     /// Called once, before any row, with the column names (without `t`).

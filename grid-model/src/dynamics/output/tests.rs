@@ -104,6 +104,37 @@ fn csv_rows_read_back_exactly() {
 }
 
 #[test]
+fn f32_csv_rows_read_back_as_the_values_rounded_to_f32() {
+    let mut sink = CsvSink::new(Vec::new()).with_precision(Precision::F32);
+    sink.begin(&["a".to_string(), "b".to_string()]).unwrap();
+    let rows = [
+        (1.0 / 120.0, [std::f64::consts::PI, 1.0 / 3.0]),
+        (0.1 + 0.2, [-1e-30, 0.999_876_543_21]),
+    ];
+    for (t, v) in &rows {
+        sink.row(*t, v).unwrap();
+    }
+    sink.finish().unwrap();
+    let text = String::from_utf8(sink.into_inner()).unwrap();
+    let lines: Vec<&str> = text.lines().skip(1).collect();
+    for ((t, v), line) in rows.iter().zip(&lines) {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(
+            cells[0].parse::<f64>().unwrap().to_bits(),
+            t.to_bits(),
+            "t stays f64"
+        );
+        for (cell, x) in cells[1..].iter().zip(v) {
+            assert_eq!(
+                cell.parse::<f32>().unwrap().to_bits(),
+                (*x as f32).to_bits()
+            );
+            assert!(cell.len() <= 15, "{cell}: the shortest form of the f32");
+        }
+    }
+}
+
+#[test]
 fn decimated_copies_stay_bounded() {
     let mut d = Decimated::new(&["V_"], 10);
     d.begin(&["omega_1".into(), "V_1".into()]).unwrap();
