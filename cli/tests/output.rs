@@ -116,7 +116,10 @@ fn f32_output_holds_the_f64_run_rounded_to_f32() {
         .unwrap();
     let precision = kv.iter().find(|k| k.key == "precision").unwrap();
     assert_eq!(precision.value.as_deref(), Some("f32"));
-    assert_eq!(reader.metadata().file_metadata().num_rows() as usize, exact.len());
+    assert_eq!(
+        reader.metadata().file_metadata().num_rows() as usize,
+        exact.len()
+    );
     assert_eq!(text.lines().count(), exact.len() + 1);
     let rows = reader.get_row_iter(None).unwrap();
     for ((r, rec), line) in rows.enumerate().zip(text.lines().skip(1)) {

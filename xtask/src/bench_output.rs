@@ -3,9 +3,9 @@
 //! "Trajectory output"):
 //!
 //! - IEEE 39 N-2, 20 s: no output, CSV and Parquet, each on the writer thread and inline
-//!   (`--out-inline`);
+//!   (`--out-inline`), and Parquet with `--out-precision f32`;
 //! - with `--large`, ACTIVSg2000 with `synth-dyr` data, 20 s fault, one solver thread: no
-//!   output, CSV, Parquet, and `--channels omega,V:1001-1100 --out-dt 0.05` to Parquet;
+//!   output, CSV, Parquet (also inline and at `f32`), and `--channels omega,V:1001-1100 --out-dt 0.05` to Parquet;
 //! - with `--pf`, `gridswitch pf case2383wp.m` against PYPOWER's `runpf` on the same case
 //!   (when `python3 -c "import pypower"` works).
 //!
@@ -201,12 +201,18 @@ pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
         "20",
     ];
     let (csv, pq) = (scratch.join("r.csv"), scratch.join("r.parquet"));
+    let pq32 = scratch.join("r32.parquet");
     let variants = [
         variant("none", None, &[]),
         variant("CSV, writer thread", Some(csv.clone()), &[]),
         variant("CSV, inline", Some(csv.clone()), &["--out-inline"]),
         variant("Parquet, writer thread", Some(pq.clone()), &[]),
         variant("Parquet, inline", Some(pq.clone()), &["--out-inline"]),
+        variant(
+            "Parquet, f32",
+            Some(pq32.clone()),
+            &["--out-precision", "f32"],
+        ),
     ];
     eprintln!("IEEE 39 N-2 ...");
     doc.push_str("IEEE 39 N-2, 20 s. ");
@@ -241,6 +247,11 @@ pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
             variant("CSV", Some(csv.clone()), &[]),
             variant("Parquet", Some(pq.clone()), &[]),
             variant("Parquet, inline", Some(pq.clone()), &["--out-inline"]),
+            variant(
+                "Parquet, f32",
+                Some(pq32.clone()),
+                &["--out-precision", "f32"],
+            ),
             variant(
                 "Parquet, ω + 100 V at 0.05 s",
                 Some(thin),
