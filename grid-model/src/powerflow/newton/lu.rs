@@ -27,6 +27,9 @@ pub(super) struct StaticLu {
     inv_pivot: Vec<f64>,
     /// Scratch: position of each column within the row being eliminated.
     pos: Vec<u32>,
+    /// Whether row i + 1 has the same columns as row i (the two rows of a PQ bus), for
+    /// the first row of each such pair.
+    twin: Vec<bool>,
 }
 
 impl StaticLu {
@@ -84,7 +87,9 @@ impl StaticLu {
                 u_next[i] += 1;
             }
         }
+        let twin = twin_rows(&rp, &ci);
         Some(StaticLu {
+            twin,
             row_ptr: rp,
             col_idx: ci,
             diag,
@@ -115,42 +120,79 @@ impl StaticLu {
     /// Errors with the row of a rejected pivot or multiplier.
     pub(super) fn factor(&mut self, a: &[f64]) -> Result<(), usize> {
         self.val.copy_from_slice(a);
-        let (rp, ci, dg) = (&self.row_ptr, &self.col_idx, &self.diag);
-        let (pos, inv) = (&mut self.pos, &mut self.inv_pivot);
-        for i in 0..dg.len() {
-            // Rows above i are final; row i is updated in place through `pos`.
-            let (done, rest) = self.val.split_at_mut(rp[i]);
-            let row = &mut rest[..rp[i + 1] - rp[i]];
-            let cols = &ci[rp[i]..rp[i + 1]];
-            let mut row_max = 0.0f64;
-            for (q, (&c, v)) in cols.iter().zip(row.iter()).enumerate() {
-                pos[c as usize] = q as u32;
-                // Not `f64::max`: its NaN handling costs; a NaN never compares greater.
-                if v.abs() > row_max {
-                    row_max = v.abs();
-                }
+        let mut i = 0;
+        while i < self.diag.len() {
+            if self.twin[i] {
+                self.factor_rows::<2>(i)?;
+                i += 2;
+            } else {
+                self.factor_rows::<1>(i)?;
+                i += 1;
             }
-            for q in 0..dg[i] - rp[i] {
-                let k = cols[q] as usize;
-                let l = row[q] * inv[k];
-                if l.is_nan() || l.abs() > MAX_MULTIPLIER {
-                    return Err(i);
-                }
-                row[q] = l;
-                if l == 0.0 {
-                    continue;
-                }
-                let u = dg[k] + 1..rp[k + 1];
-                for (&c, &ukc) in ci[u.clone()].iter().zip(&done[u]) {
-                    row[pos[c as usize] as usize] -= l * ukc;
-                }
-            }
-            let u = row[dg[i] - rp[i]];
-            if !u.is_finite() || u.abs() <= PIVOT_REL * row_max {
-                return Err(i);
-            }
-            inv[i] = 1.0 / u;
         }
+        Ok(())
+    }
+
+    /// Eliminates rows i..i + R (R = 2 for twin rows, which share their columns) with the
+    /// final rows above them, in place through `pos`: one scatter of positions, and each
+    /// loaded U entry updates every row. The arithmetic is row i's and row i + 1's own,
+    /// in the order of a row-by-row elimination.
+    fn factor_rows<const R: usize>(&mut self, i: usize) -> Result<(), usize> {
+        let (rp, dg) = (&self.row_ptr, &self.diag);
+        let len = rp[i + 1] - rp[i];
+        let cols = &self.col_idx[rp[i]..rp[i + 1]];
+        let (done, rest) = self.val.split_at_mut(rp[i]);
+        let mut rows: [&mut [f64]; R] = split_rows(&mut rest[..R * len], len);
+        let mut row_max = [0.0f64; R];
+        for (q, &c) in cols.iter().enumerate() {
+            self.pos[c as usize] = q as u32;
+            for (row, m) in rows.iter().zip(&mut row_max) {
+                // Not `f64::max`: its NaN handling costs; a NaN never compares greater.
+                if row[q].abs() > *m {
+                    *m = row[q].abs();
+                }
+            }
+        }
+        let e = Elim {
+            rp,
+            ci: &self.col_idx,
+            dg,
+            done,
+            pos: &self.pos,
+            inv: &self.inv_pivot,
+            twin: &self.twin,
+        };
+        let n_low = dg[i] - rp[i];
+        let mut q = 0;
+        while q < n_low {
+            let k = cols[q] as usize;
+            if e.twin[k] && q + 1 < n_low && cols[q + 1] as usize == k + 1 {
+                e.by_pivot_pair(k, &mut rows, q).ok_or(i)?;
+                q += 2;
+            } else {
+                e.by_pivot(k, e.inv[k], &mut rows, q).ok_or(i)?;
+                q += 1;
+            }
+        }
+        let inv_i = accept_pivot(rows[0][n_low], row_max[0]).ok_or(i)?;
+        if R == 2 {
+            // Row i + 1 has column i left in its lower part: row i, now final.
+            let (done, rest) = self.val.split_at_mut(rp[i + 1]);
+            let mut second = [&mut rest[..len]];
+            let e = Elim {
+                rp,
+                ci: &self.col_idx,
+                dg,
+                done,
+                pos: &self.pos,
+                inv: &self.inv_pivot,
+                twin: &self.twin,
+            };
+            e.by_pivot(i, inv_i, &mut second, n_low).ok_or(i + 1)?;
+            let inv_next = accept_pivot(second[0][n_low + 1], row_max[1]).ok_or(i + 1)?;
+            self.inv_pivot[i + 1] = inv_next;
+        }
+        self.inv_pivot[i] = inv_i;
         Ok(())
     }
 
@@ -172,6 +214,135 @@ impl StaticLu {
             b[i] = s / val[dg[i]];
         }
     }
+}
+
+/// `R` consecutive rows of `len` entries each.
+fn split_rows<const R: usize>(vals: &mut [f64], len: usize) -> [&mut [f64]; R] {
+    let mut it = vals.chunks_exact_mut(len);
+    std::array::from_fn(|_| it.next().unwrap_or_default())
+}
+
+/// The reciprocal of a pivot that is finite and not small against its row.
+fn accept_pivot(u: f64, row_max: f64) -> Option<f64> {
+    (u.is_finite() && u.abs() > PIVOT_REL * row_max).then(|| 1.0 / u)
+}
+
+/// The multiplier of a lower entry, unless it is NaN or signals growth.
+fn multiplier(a: f64, inv_pivot: f64) -> Option<f64> {
+    let l = a * inv_pivot;
+    (!l.is_nan() && l.abs() <= MAX_MULTIPLIER).then_some(l)
+}
+
+/// The final rows above the rows being eliminated, and the scatter of their columns.
+#[derive(Clone, Copy)]
+struct Elim<'a> {
+    rp: &'a [usize],
+    ci: &'a [u32],
+    dg: &'a [usize],
+    done: &'a [f64],
+    pos: &'a [u32],
+    inv: &'a [f64],
+    twin: &'a [bool],
+}
+
+impl Elim<'_> {
+    /// Subtracts `l` times U(k, ·) from `u_from` on (the first U entry is column k + 1).
+    fn sub_row(&self, k: usize, u_from: usize, l: f64, row: &mut [f64]) {
+        let u = self.dg[k] + 1 + u_from..self.rp[k + 1];
+        for (&c, &ukc) in self.ci[u.clone()].iter().zip(&self.done[u]) {
+            row[self.pos[c as usize] as usize] -= l * ukc;
+        }
+    }
+
+    /// Eliminates column k (lower position q) of each row with pivot row k, whose
+    /// reciprocal pivot is `inv_k`.
+    fn by_pivot<const R: usize>(
+        &self,
+        k: usize,
+        inv_k: f64,
+        rows: &mut [&mut [f64]; R],
+        q: usize,
+    ) -> Option<()> {
+        let mut l = [0.0; R];
+        for (row, l) in rows.iter_mut().zip(&mut l) {
+            *l = multiplier(row[q], inv_k)?;
+            row[q] = *l;
+        }
+        if l.contains(&0.0) {
+            for (row, &l) in rows.iter_mut().zip(&l).filter(|(_, &l)| l != 0.0) {
+                self.sub_row(k, 0, l, row);
+            }
+            return Some(());
+        }
+        let u = self.dg[k] + 1..self.rp[k + 1];
+        for (&c, &ukc) in self.ci[u.clone()].iter().zip(&self.done[u]) {
+            let p = self.pos[c as usize] as usize;
+            for (row, &l) in rows.iter_mut().zip(&l) {
+                row[p] -= l * ukc;
+            }
+        }
+        Some(())
+    }
+
+    /// Eliminates columns k and k + 1 (lower positions q, q + 1) of each row with the
+    /// twin pivot rows k and k + 1, whose U parts past column k + 1 share their columns.
+    fn by_pivot_pair<const R: usize>(
+        &self,
+        k: usize,
+        rows: &mut [&mut [f64]; R],
+        q: usize,
+    ) -> Option<()> {
+        let (mut l0, mut l1) = ([0.0; R], [0.0; R]);
+        let u01 = self.done[self.dg[k] + 1];
+        for ((row, l0), l1) in rows.iter_mut().zip(&mut l0).zip(&mut l1) {
+            *l0 = multiplier(row[q], self.inv[k])?;
+            row[q] = *l0;
+            if *l0 != 0.0 {
+                row[q + 1] -= *l0 * u01;
+            }
+            *l1 = multiplier(row[q + 1], self.inv[k + 1])?;
+            row[q + 1] = *l1;
+        }
+        if l0.contains(&0.0) || l1.contains(&0.0) {
+            for ((row, &l0), &l1) in rows.iter_mut().zip(&l0).zip(&l1) {
+                if l0 != 0.0 {
+                    self.sub_row(k, 1, l0, row);
+                }
+                if l1 != 0.0 {
+                    self.sub_row(k + 1, 0, l1, row);
+                }
+            }
+            return Some(());
+        }
+        let (u0, u1) = (self.dg[k] + 2, self.dg[k + 1] + 1);
+        let m = self.rp[k + 2] - u1;
+        let cols = &self.ci[u1..u1 + m];
+        let (a0, a1) = (&self.done[u0..u0 + m], &self.done[u1..u1 + m]);
+        for ((&c, &x0), &x1) in cols.iter().zip(a0).zip(a1) {
+            let p = self.pos[c as usize] as usize;
+            for ((row, &l0), &l1) in rows.iter_mut().zip(&l0).zip(&l1) {
+                row[p] = row[p] - l0 * x0 - l1 * x1;
+            }
+        }
+        Some(())
+    }
+}
+
+/// For each row, whether it starts a pair of consecutive rows with the same columns
+/// (pairs do not overlap: a row is in at most one).
+fn twin_rows(rp: &[usize], ci: &[u32]) -> Vec<bool> {
+    let n = rp.len() - 1;
+    let mut twin = vec![false; n];
+    let mut i = 0;
+    while i + 1 < n {
+        if ci[rp[i]..rp[i + 1]] == ci[rp[i + 1]..rp[i + 2]] {
+            twin[i] = true;
+            i += 2;
+        } else {
+            i += 1;
+        }
+    }
+    twin
 }
 
 /// For each row k, the columns i < k of the symmetrised pattern (CSR, may repeat).
