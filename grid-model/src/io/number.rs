@@ -25,9 +25,25 @@ fn fast(b: &[u8]) -> Option<f64> {
     fast_prefix(b).and_then(|(v, n)| (n == b.len()).then_some(v))
 }
 
+/// Appends the decimal digits of `b` from `i` on to `mant` (wrapping; the caller bounds
+/// the count); returns the index after the last digit.
+#[inline(always)]
+fn digits_into(b: &[u8], mut i: usize, mant: &mut u64) -> usize {
+    while let Some(&c) = b.get(i) {
+        let d = c.wrapping_sub(b'0');
+        if d > 9 {
+            break;
+        }
+        *mant = mant.wrapping_mul(10).wrapping_add(u64::from(d));
+        i += 1;
+    }
+    i
+}
+
 /// The fast path on the longest prefix of `b` that reads as a number: `(value, bytes
 /// read)`, where the value is what [`fast_f64`] gives for exactly those bytes. `None`
 /// when the fast path does not apply to that prefix.
+#[inline]
 pub(crate) fn fast_prefix(b: &[u8]) -> Option<(f64, usize)> {
     let mut i = 0;
     let neg = match b.first()? {
@@ -41,35 +57,32 @@ pub(crate) fn fast_prefix(b: &[u8]) -> Option<(f64, usize)> {
         }
         _ => false,
     };
-    let mut mant: u64 = 0;
-    let mut digits = 0u32;
-    let mut frac = 0i32;
-    let mut any = false;
-    while let Some(&c) = b.get(i) {
-        if !c.is_ascii_digit() {
-            break;
-        }
-        any = true;
-        if mant != 0 || c != b'0' {
-            digits += 1;
-        }
-        mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+    // Leading zeros are skipped, so every digit read after them is significant; the
+    // digit loops carry no per-digit test but the digit's own.
+    let int_start = i;
+    while b.get(i) == Some(&b'0') {
         i += 1;
     }
+    let mut mant: u64 = 0;
+    let sig = i;
+    i = digits_into(b, i, &mut mant);
+    let mut digits = i - sig;
+    let mut any = i > int_start;
+    let mut frac = 0i32;
     if b.get(i) == Some(&b'.') {
         i += 1;
-        while let Some(&c) = b.get(i) {
-            if !c.is_ascii_digit() {
-                break;
+        let frac_start = i;
+        if mant == 0 {
+            while b.get(i) == Some(&b'0') {
+                i += 1;
             }
-            any = true;
-            if mant != 0 || c != b'0' {
-                digits += 1;
-            }
-            mant = mant.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
-            frac += 1;
-            i += 1;
         }
+        let sig = i;
+        i = digits_into(b, i, &mut mant);
+        digits += i - sig;
+        any |= i > frac_start;
+        // Clamped far outside the ±22 of the fast path, so `exp - frac` cannot overflow.
+        frac = (i - frac_start).min(1 << 20) as i32;
     }
     if !any || digits > 19 {
         return None;
