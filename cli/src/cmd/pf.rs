@@ -17,26 +17,73 @@ use crate::args::{Format, PfArgs};
 /// MATPOWER case39 (New England 39-bus), embedded so `gridswitch pf` works anywhere.
 const CASE39: &str = include_str!("../../../cases/matpower/case39.m");
 
-/// Keeps the power flow's large short-lived buffers (the parser's cells, the factors) on
-/// the heap, where later allocations reuse their pages, instead of fresh mappings that
-/// are faulted in page by page and unmapped on free: about 400 fewer page faults (of
-/// 1600) on case2383wp. Only this one-shot command sets it.
+/// Heap a power flow needs per byte of its MATPOWER file, roughly (case2383wp: 4.2 MB of
+/// heap for 341 kB).
+const HEAP_PER_CASE_BYTE: usize = 13;
+
+/// The most heap faulted in ahead of the power flow (below the mmap threshold set here,
+/// so the block comes from the heap).
+const MAX_PREFAULT: usize = 24 << 20;
+
+/// Prepares glibc's heap for one power flow of a case of `case_bytes` bytes:
+/// - keeps the large short-lived buffers (the parser's cells, the factors) on the heap,
+///   where later allocations reuse their pages, instead of fresh mappings that are
+///   faulted in page by page and unmapped on free (about 400 fewer page faults of 1600
+///   on case2383wp);
+/// - grows the heap once by the size the power flow is expected to need and faults it in
+///   with one `madvise(MADV_POPULATE_WRITE)` instead of one page fault per 4 kB page
+///   (about 1000 on case2383wp). A kernel without it (before 5.14) refuses the call and
+///   the pages fault in on first use as before.
+///
+/// Only this one-shot command sets it.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn keep_large_buffers_on_heap() {
-    // SAFETY: `mallopt` only sets glibc allocator parameters; it has no memory-safety
-    // preconditions and a rejected value leaves the defaults.
+fn prepare_heap(case_bytes: usize) {
+    let want = case_bytes
+        .saturating_mul(HEAP_PER_CASE_BYTE)
+        .min(MAX_PREFAULT);
+    // SAFETY: `mallopt` only sets allocator parameters (a rejected value leaves the
+    // defaults); `malloc`/`free` are paired on the allocator Rust also uses; `sbrk(0)` only
+    // reads the program break; `madvise` on the page-aligned range between the two breaks
+    // (the heap's own mapping, with nothing live in the grown part) only populates pages.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
+        if want == 0 {
+            return;
+        }
+        let start = libc::sbrk(0) as usize;
+        // `black_box`: a malloc/free pair without a use is otherwise optimised away.
+        let block = std::hint::black_box(libc::malloc(want));
+        if block.is_null() {
+            return;
+        }
+        libc::free(block);
+        let end = libc::sbrk(0) as usize;
+        let page = 4096;
+        let from = start.div_ceil(page) * page;
+        if end > from {
+            libc::madvise(
+                from as *mut libc::c_void,
+                end - from,
+                libc::MADV_POPULATE_WRITE,
+            );
+        }
     }
 }
 
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn keep_large_buffers_on_heap() {}
+fn prepare_heap(_case_bytes: usize) {}
 
 /// Runs the subcommand.
 pub fn run(args: &PfArgs) -> anyhow::Result<Outcome> {
-    keep_large_buffers_on_heap();
+    let case_bytes = args
+        .case
+        .as_ref()
+        .and_then(|p| std::fs::metadata(p).ok())
+        .map_or(CASE39.len(), |m| {
+            usize::try_from(m.len()).unwrap_or(usize::MAX)
+        });
+    prepare_heap(case_bytes);
     let case = match &args.case {
         Some(path) => {
             read_case(path).with_context(|| format!("cannot read case {}", path.display()))?
