@@ -440,6 +440,66 @@ mod tests {
         }
     }
 
+    /// Buses on a ring with a chord, PQ (two unknowns) or PV (one), like the Jacobian: the
+    /// twin-row elimination solves it and detects the pairs.
+    #[test]
+    fn twin_rows_solve_against_dense_product() {
+        let vars: [usize; 7] = [2, 2, 1, 2, 2, 1, 2];
+        let first: Vec<usize> = vars
+            .iter()
+            .scan(0, |acc, &v| {
+                *acc += v;
+                Some(*acc - v)
+            })
+            .collect();
+        let n: usize = vars.iter().sum();
+        let nb = vars.len();
+        let mut edges: Vec<(usize, usize)> = (0..nb).map(|b| (b, (b + 1) % nb)).collect();
+        edges.push((0, 3));
+        let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
+        let mut add = |a: usize, b: usize, scale: f64| {
+            for r in first[a]..first[a] + vars[a] {
+                for c in first[b]..first[b] + vars[b] {
+                    rows[r].push((c, scale * (1.0 + 0.1 * r as f64 - 0.05 * c as f64)));
+                }
+            }
+        };
+        for b in 0..nb {
+            add(b, b, 2.0);
+        }
+        for &(a, b) in &edges {
+            add(a, b, -1.0);
+            add(b, a, -0.7);
+        }
+        for (r, row) in rows.iter_mut().enumerate() {
+            row.push((r, 20.0));
+        }
+        let mut rp = vec![0];
+        let mut ci = Vec::new();
+        for r in &rows {
+            ci.extend(r.iter().map(|e| e.0));
+            rp.push(ci.len());
+        }
+        let mut lu = StaticLu::new(n, &rp, &ci).unwrap();
+        assert!(lu.twin.iter().filter(|&&t| t).count() >= 4, "{:?}", lu.twin);
+        let mut a = vec![0.0; lu.nnz()];
+        for (r, row) in rows.iter().enumerate() {
+            for &(c, v) in row {
+                a[lu.slot(r, c).unwrap()] += v;
+            }
+        }
+        lu.factor(&a).unwrap();
+        let x_true: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.3).collect();
+        let mut b: Vec<f64> = rows
+            .iter()
+            .map(|row| row.iter().map(|&(c, v)| v * x_true[c]).sum())
+            .collect();
+        lu.solve(&mut b);
+        for (x, t) in b.iter().zip(&x_true) {
+            assert!((x - t).abs() < 1e-12, "{x} vs {t}");
+        }
+    }
+
     #[test]
     fn zero_pivot_is_rejected() {
         let rp = [0, 2, 4];
