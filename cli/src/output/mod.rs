@@ -9,9 +9,7 @@ use std::sync::Arc;
 
 use anyhow::Context;
 use grid_model::dynamics::output::{CsvSink, Precision, Sink, Threaded};
-use parquet::basic::{Compression, Encoding, Repetition, Type as Physical, ZstdLevel};
-use parquet::column::writer::ColumnWriter;
-use parquet::data_type::{DoubleType, FloatType};
+use parquet::basic::{Repetition, Type as Physical};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::{EnabledStatistics, WriterProperties, WriterVersion};
 use parquet::file::writer::SerializedFileWriter;
@@ -118,23 +116,6 @@ impl Tile {
             Tile::Memory { rows, .. } | Tile::Spilled { rows, .. } => rows,
         }
     }
-}
-
-/// Writes `values` to a `DOUBLE` or `FLOAT` column (rounded to `f32` through `narrow`).
-fn write_values(
-    col: &mut parquet::file::writer::SerializedColumnWriter<'_>,
-    values: &[f64],
-    narrow: &mut Vec<f32>,
-) -> io::Result<()> {
-    if matches!(col.untyped(), ColumnWriter::FloatColumnWriter(_)) {
-        narrow.clear();
-        narrow.extend(values.iter().map(|&v| v as f32));
-        col.typed::<FloatType>().write_batch(narrow, None, None)
-    } else {
-        col.typed::<DoubleType>().write_batch(values, None, None)
-    }
-    .map(drop)
-    .map_err(pq)
 }
 
 fn pq(e: parquet::errors::ParquetError) -> io::Error {
@@ -244,46 +225,31 @@ impl<W: io::Write + Send> ParquetSink<W> {
         Ok(())
     }
 
-    /// Writes the file: one row group of every tile, then the footer.
+    /// Writes the file: one row group of every tile, then the footer. Columns are gathered
+    /// [`BLOCK_BYTES`] at a time and packed on two threads (the run is over, so both cores
+    /// are free for what keeps it from finishing).
     fn write_file(&mut self) -> io::Result<()> {
         let (Some(out), Some(schema)) = (self.out.take(), self.schema.take()) else {
             return Err(io::Error::other("Parquet writer closed before it began"));
         };
-        let props = self.props()?;
+        let props = self.props();
         let mut writer = SerializedFileWriter::new(out, schema, Arc::new(props)).map_err(pq)?;
         let total: usize = self.tiles.iter().map(Tile::rows).sum();
-        if total > 0 && self.spill.is_none() {
-            // Every tile in memory: each column is written straight from its tiles.
-            let mut rg = writer.next_row_group().map_err(pq)?;
-            let mut c = 0;
-            let mut narrow = Vec::new();
-            while let Some(mut col) = rg.next_column().map_err(pq)? {
-                for tile in &self.tiles {
-                    if let Tile::Memory { rows, values } = tile {
-                        let v = &values[c * rows..(c + 1) * rows];
-                        write_values(&mut col, v, &mut narrow)?;
-                    }
-                }
-                col.close().map_err(pq)?;
-                c += 1;
-            }
-            rg.close().map_err(pq)?;
-        } else if total > 0 {
+        if total > 0 {
+            let descr = writer.schema_descr().clone();
+            let bytes = pages::value_bytes(&descr);
             let group = (BLOCK_BYTES / (8 * total)).clamp(1, self.width);
             let mut block = vec![0.0; group * total];
-            let mut narrow = Vec::new();
+            let mut packers = [pages::Packer::new()?, pages::Packer::new()?];
             let mut rg = writer.next_row_group().map_err(pq)?;
-            let mut c = 0;
-            while let Some(mut col) = rg.next_column().map_err(pq)? {
-                let j = c % group;
-                if j == 0 {
-                    let g = group.min(self.width - c);
-                    self.gather(c, g, total, &mut block)?;
+            for c0 in (0..self.width).step_by(group) {
+                let g = group.min(self.width - c0);
+                self.gather(c0, g, total, &mut block)?;
+                let widths = &bytes[c0..c0 + g];
+                let chunks = pages::pack_columns(&block[..g * total], total, widths, &mut packers)?;
+                for (j, chunk) in chunks.into_iter().enumerate() {
+                    chunk.append(&mut rg, descr.column(c0 + j), total)?;
                 }
-                let v = &block[j * total..(j + 1) * total];
-                write_values(&mut col, v, &mut narrow)?;
-                col.close().map_err(pq)?;
-                c += 1;
             }
             rg.close().map_err(pq)?;
         }
@@ -291,25 +257,22 @@ impl<W: io::Write + Send> ParquetSink<W> {
         Ok(())
     }
 
-    /// The file's properties: zstd, `BYTE_STREAM_SPLIT`, no dictionary, statistics or
-    /// offset index, the run's key-value metadata.
-    fn props(&self) -> io::Result<WriterProperties> {
+    /// The file's properties: Parquet 2, no statistics or offset index, the run's key-value
+    /// metadata. The column chunks are encoded and compressed by [`pages`] and appended
+    /// whole, so the column-writer settings do not apply.
+    fn props(&self) -> WriterProperties {
         let kv = self
             .metadata
             .iter()
             .map(|(k, v)| KeyValue::new(k.clone(), v.clone()))
             .collect();
-        let zstd = ZstdLevel::try_new(1).map_err(pq)?;
-        Ok(WriterProperties::builder()
+        WriterProperties::builder()
             .set_writer_version(WriterVersion::PARQUET_2_0)
-            .set_compression(Compression::ZSTD(zstd))
-            .set_dictionary_enabled(false)
-            .set_encoding(Encoding::BYTE_STREAM_SPLIT)
             .set_statistics_enabled(EnabledStatistics::None)
             .set_offset_index_disabled(true)
             .set_created_by(format!("gridswitch {}", env!("CARGO_PKG_VERSION")))
             .set_key_value_metadata(Some(kv))
-            .build())
+            .build()
     }
 
     /// Fills `block[j * total + r]` with row `r` of column `c0 + j`, `j < g`.
@@ -387,7 +350,7 @@ impl<W: io::Write + Send> Sink for ParquetSink<W> {
         if self.width <= self.stream_max_width {
             let rows = (self.tile_bytes / (8 * self.width)).clamp(MIN_PAGE_ROWS, MAX_PAGE_ROWS);
             let out = self.out.take().expect("checked above");
-            let props = self.props()?;
+            let props = self.props();
             let group = STREAM_GROUP_BYTES.min(self.memory_bytes);
             let stream = pages::PageStream::new(out, Arc::new(schema), props, rows, group)?;
             self.stream = Some(stream);

@@ -4,7 +4,8 @@
 //! chunks when they reach the memory budget, and at close. On the writer thread
 //! ([`grid_model::dynamics::output::Threaded`]) the compression therefore runs beside the
 //! simulation instead of after it. Used for tables narrow enough that a page of every column
-//! fits the budget ([`super::ParquetSink`] chooses).
+//! fits the budget ([`super::ParquetSink`] chooses). Wider tables are packed column by
+//! column at close ([`pack_columns`]), on two threads.
 
 use std::io::{self, Write};
 use std::sync::Arc;
@@ -14,8 +15,10 @@ use parquet::column::page::{CompressedPage, Page, PageWriter};
 use parquet::column::writer::ColumnCloseResult;
 use parquet::file::metadata::ColumnChunkMetaData;
 use parquet::file::properties::WriterProperties;
-use parquet::file::writer::{SerializedFileWriter, SerializedPageWriter, TrackedWrite};
-use parquet::schema::types::Type;
+use parquet::file::writer::{
+    SerializedFileWriter, SerializedPageWriter, SerializedRowGroupWriter, TrackedWrite,
+};
+use parquet::schema::types::{ColumnDescPtr, SchemaDescriptor, Type};
 
 use super::pq;
 
@@ -25,8 +28,12 @@ use super::pq;
 /// instructions in the writer (docs/BENCHMARKS.md).
 const ZSTD_LEVEL: i32 = -1;
 
-/// The compressed pages of one column in the current row group.
-struct Chunk {
+/// Values in a page of a column packed whole at close (1 MB of `DOUBLE`s, the `parquet`
+/// crate's default page size).
+const COLUMN_PAGE_VALUES: usize = 128 << 10;
+
+/// The compressed pages of one column in a row group.
+pub(super) struct Chunk {
     out: TrackedWrite<Vec<u8>>,
     uncompressed: i64,
 }
@@ -38,6 +45,99 @@ impl Chunk {
             uncompressed: 0,
         }
     }
+
+    /// Appends a page of `n` values of `bytes` bytes each, packed by [`Packer::pack`];
+    /// returns the page's size in the file.
+    fn add_page(&mut self, packed: Vec<u8>, n: usize, bytes: usize) -> io::Result<usize> {
+        let page = Page::DataPageV2 {
+            buf: packed.into(),
+            num_values: n as u32,
+            encoding: Encoding::BYTE_STREAM_SPLIT,
+            num_nulls: 0,
+            num_rows: n as u32,
+            def_levels_byte_len: 0,
+            rep_levels_byte_len: 0,
+            is_compressed: true,
+            statistics: None,
+        };
+        let spec = SerializedPageWriter::new(&mut self.out)
+            .write_page(CompressedPage::new(page, bytes * n))
+            .map_err(pq)?;
+        self.uncompressed += spec.uncompressed_size as i64;
+        Ok(spec.bytes_written as usize)
+    }
+
+    /// Appends the chunk, `rows` values of column `descr`, to the row group.
+    pub(super) fn append<W: Write + Send>(
+        self,
+        rg: &mut SerializedRowGroupWriter<'_, W>,
+        descr: ColumnDescPtr,
+        rows: usize,
+    ) -> io::Result<()> {
+        let bytes = bytes::Bytes::from(self.out.into_inner().map_err(pq)?);
+        let metadata = ColumnChunkMetaData::builder(descr)
+            .set_compression(Compression::ZSTD(ZstdLevel::default()))
+            .set_encodings(vec![Encoding::BYTE_STREAM_SPLIT])
+            .set_num_values(rows as i64)
+            .set_total_compressed_size(bytes.len() as i64)
+            .set_total_uncompressed_size(self.uncompressed)
+            .set_data_page_offset(0)
+            .build()
+            .map_err(pq)?;
+        let close = ColumnCloseResult {
+            bytes_written: bytes.len() as u64,
+            rows_written: rows as u64,
+            metadata,
+            bloom_filter: None,
+            column_index: None,
+            offset_index: None,
+        };
+        rg.append_column(&bytes, close).map_err(pq)
+    }
+}
+
+/// Bytes of a value of each column of `schema` (4 for `FLOAT`, 8 for `DOUBLE`).
+pub(super) fn value_bytes(schema: &SchemaDescriptor) -> Vec<usize> {
+    schema
+        .columns()
+        .iter()
+        .map(|c| match c.physical_type() {
+            parquet::basic::Type::FLOAT => 4,
+            _ => 8,
+        })
+        .collect()
+}
+
+/// The column chunks of the `bytes.len()` columns of `block`, stored one after another
+/// (`rows` values each, `bytes[j]` bytes a value in the file), half of them packed on a
+/// second thread.
+pub(super) fn pack_columns(
+    block: &[f64],
+    rows: usize,
+    bytes: &[usize],
+    packers: &mut [Packer; 2],
+) -> io::Result<Vec<Chunk>> {
+    let pack = |packer: &mut Packer, j: usize| -> io::Result<Chunk> {
+        let mut chunk = Chunk::new();
+        for page in block[j * rows..(j + 1) * rows].chunks(COLUMN_PAGE_VALUES) {
+            let packed = packer.pack(page, 1, 0, bytes[j])?;
+            chunk.add_page(packed, page.len(), bytes[j])?;
+        }
+        Ok(chunk)
+    };
+    let (g, half) = (bytes.len(), bytes.len() / 2);
+    let [first, second] = packers;
+    let (mine, theirs) = std::thread::scope(|s| {
+        let other = s.spawn(|| (half..g).map(|j| pack(second, j)).collect::<Vec<_>>());
+        let mine: Vec<_> = (0..half).map(|j| pack(first, j)).collect();
+        let theirs = other.join().unwrap_or_else(|_| {
+            vec![Err(io::Error::other(
+                "a Parquet compression thread panicked",
+            ))]
+        });
+        (mine, theirs)
+    });
+    mine.into_iter().chain(theirs).collect()
 }
 
 /// A Parquet file of `DOUBLE` and `FLOAT` columns written a page of rows at a time.
@@ -61,7 +161,7 @@ pub(super) struct PageStream<W: Write + Send> {
 
 /// Encodes and compresses one column of a page at a time, with buffers and a zstd context
 /// of its own.
-struct Packer {
+pub(super) struct Packer {
     zstd: zstd::bulk::Compressor<'static>,
     /// One column of the page as bits, and byte-stream split.
     column: Vec<u64>,
@@ -69,7 +169,8 @@ struct Packer {
 }
 
 impl Packer {
-    fn new() -> io::Result<Self> {
+    /// A packer with its own zstd context.
+    pub(super) fn new() -> io::Result<Self> {
         Ok(Packer {
             zstd: zstd::bulk::Compressor::new(ZSTD_LEVEL)?,
             column: Vec::new(),
@@ -110,14 +211,8 @@ impl<W: Write + Send> PageStream<W> {
         memory_bytes: usize,
     ) -> io::Result<Self> {
         let writer = SerializedFileWriter::new(out, schema, Arc::new(props)).map_err(pq)?;
-        let descr = writer.schema_descr();
-        let width = descr.num_columns();
-        let bytes = (0..width)
-            .map(|c| match descr.column(c).physical_type() {
-                parquet::basic::Type::FLOAT => 4,
-                _ => 8,
-            })
-            .collect();
+        let width = writer.schema_descr().num_columns();
+        let bytes = value_bytes(writer.schema_descr());
         Ok(PageStream {
             writer,
             width,
@@ -199,23 +294,7 @@ impl<W: Write + Send> PageStream<W> {
     /// Appends one compressed page of the gathered rows to column `c`'s chunk.
     fn add_page(&mut self, c: usize, packed: Vec<u8>) -> io::Result<()> {
         let n = self.cur.len() / self.width;
-        let page = Page::DataPageV2 {
-            buf: packed.into(),
-            num_values: n as u32,
-            encoding: Encoding::BYTE_STREAM_SPLIT,
-            num_nulls: 0,
-            num_rows: n as u32,
-            def_levels_byte_len: 0,
-            rep_levels_byte_len: 0,
-            is_compressed: true,
-            statistics: None,
-        };
-        let chunk = &mut self.chunks[c];
-        let spec = SerializedPageWriter::new(&mut chunk.out)
-            .write_page(CompressedPage::new(page, self.bytes[c] * n))
-            .map_err(pq)?;
-        chunk.uncompressed += spec.uncompressed_size as i64;
-        self.held += spec.bytes_written as usize;
+        self.held += self.chunks[c].add_page(packed, n, self.bytes[c])?;
         Ok(())
     }
 
@@ -236,25 +315,7 @@ impl<W: Write + Send> PageStream<W> {
         let mut rg = self.writer.next_row_group().map_err(pq)?;
         for (c, chunk) in self.chunks.iter_mut().enumerate() {
             let done = std::mem::replace(chunk, Chunk::new());
-            let bytes = bytes::Bytes::from(done.out.into_inner().map_err(pq)?);
-            let metadata = ColumnChunkMetaData::builder(descr.column(c))
-                .set_compression(Compression::ZSTD(ZstdLevel::default()))
-                .set_encodings(vec![Encoding::BYTE_STREAM_SPLIT])
-                .set_num_values(rows as i64)
-                .set_total_compressed_size(bytes.len() as i64)
-                .set_total_uncompressed_size(done.uncompressed)
-                .set_data_page_offset(0)
-                .build()
-                .map_err(pq)?;
-            let close = ColumnCloseResult {
-                bytes_written: bytes.len() as u64,
-                rows_written: rows as u64,
-                metadata,
-                bloom_filter: None,
-                column_index: None,
-                offset_index: None,
-            };
-            rg.append_column(&bytes, close).map_err(pq)?;
+            done.append(&mut rg, descr.column(c), rows)?;
         }
         rg.close().map_err(pq)?;
         self.group_rows = 0;
