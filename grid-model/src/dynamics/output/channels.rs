@@ -552,12 +552,78 @@ impl Simulation {
     }
 }
 
+/// Which state vector a [`Run::Scaled`] reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum VarKind {
+    X,
+    Y,
+}
+
+/// Consecutive columns that one loop fills (a default channel set is a few long runs, so
+/// the sampler dispatches per run, not per value).
+#[derive(Debug, Clone)]
+enum Run {
+    /// Columns `col..`: `x[idx[j]]·scale[j]` (or `y`).
+    Scaled {
+        col: usize,
+        kind: VarKind,
+        idx: Vec<usize>,
+        scale: Vec<f64>,
+    },
+    /// Columns `col..`: the voltage magnitude of bus index `buses[j]`.
+    Vm { col: usize, buses: Vec<usize> },
+    /// Column `c`, any other probe.
+    One(usize),
+}
+
+/// The probes as runs, in column order.
+fn runs(probes: &[Probe]) -> Vec<Run> {
+    let mut runs: Vec<Run> = Vec::new();
+    for (c, p) in probes.iter().enumerate() {
+        // Every column joins the last run or starts one, so the last run ends at c − 1.
+        match (*p, runs.last_mut()) {
+            (Probe::Column(Column::Var(v, k)), last) => {
+                let (kind, i) = match v {
+                    Var::X(i) => (VarKind::X, i),
+                    Var::Y(i) => (VarKind::Y, i),
+                };
+                match last {
+                    Some(Run::Scaled {
+                        kind: last_kind,
+                        idx,
+                        scale,
+                        ..
+                    }) if *last_kind == kind => {
+                        idx.push(i);
+                        scale.push(k);
+                    }
+                    _ => runs.push(Run::Scaled {
+                        col: c,
+                        kind,
+                        idx: vec![i],
+                        scale: vec![k],
+                    }),
+                }
+            }
+            (Probe::Column(Column::BusVm(b)), Some(Run::Vm { buses, .. })) => buses.push(b),
+            (Probe::Column(Column::BusVm(b)), _) => runs.push(Run::Vm {
+                col: c,
+                buses: vec![b],
+            }),
+            _ => runs.push(Run::One(c)),
+        }
+    }
+    runs
+}
+
 /// Evaluates channels on a running simulation, carrying the state bus frequencies need.
 /// [`Sampler::observe`] must see every instant the run reports; [`Sampler::sample`] then
 /// fills a row without allocating.
 #[derive(Debug, Clone)]
 pub struct Sampler {
     set: ChannelSet,
+    /// The probes grouped into runs of consecutive columns that one loop fills.
+    runs: Vec<Run>,
     theta: Vec<f64>,
     freq: Vec<f64>,
     t_prev: f64,
@@ -569,6 +635,7 @@ impl Sampler {
     pub fn new(set: ChannelSet) -> Self {
         let n = set.freq_buses.len();
         Sampler {
+            runs: runs(&set.probes),
             set,
             theta: vec![0.0; n],
             freq: vec![f64::NAN; n],
@@ -607,23 +674,47 @@ impl Sampler {
 
     /// Writes the channels' values at the current state into `row`.
     pub fn sample(&self, sim: &Simulation, row: &mut [f64]) {
-        for (p, r) in self.set.probes.iter().zip(row.iter_mut()) {
-            *r = match *p {
-                Probe::Column(c) => match c {
-                    Column::Var(v, scale) => sim.var(v) * scale,
-                    Column::BusVm(b) => sim.bus_vm(b),
-                    Column::Angle(v, bus) => sim.machine_angle(v, bus),
-                },
-                Probe::BusAngle(b) => sim.bus_angle(b),
-                Probe::BusFreq(_, s) => self.freq[s],
-                Probe::Pe(d, b) => sim.device_power(d, b).re,
-                Probe::Qe(d, b) => sim.device_power(d, b).im,
-                Probe::BranchP(k) => sim.branch_power_from(k).re,
-                Probe::BranchQ(k) => sim.branch_power_from(k).im,
-                Probe::BranchI(k) => sim.branch_currents(k).0.norm(),
-                Probe::LoadP(k) => sim.load_power(k).re,
-                Probe::LoadQ(k) => sim.load_power(k).im,
-            };
+        let (x, y) = (&sim.state().x, &sim.state().y);
+        for run in &self.runs {
+            match run {
+                Run::Scaled {
+                    col,
+                    kind,
+                    idx,
+                    scale,
+                } => {
+                    let values = if *kind == VarKind::X { x } else { y };
+                    for ((r, &i), &k) in row[*col..].iter_mut().zip(idx).zip(scale) {
+                        *r = values[i] * k;
+                    }
+                }
+                Run::Vm { col, buses } => {
+                    for (r, &b) in row[*col..].iter_mut().zip(buses) {
+                        let (vr, vi) = (y[2 * b], y[2 * b + 1]);
+                        *r = (vr * vr + vi * vi).sqrt();
+                    }
+                }
+                Run::One(c) => row[*c] = self.probe(sim, &self.set.probes[*c]),
+            }
+        }
+    }
+
+    fn probe(&self, sim: &Simulation, p: &Probe) -> f64 {
+        match *p {
+            Probe::Column(c) => match c {
+                Column::Var(v, scale) => sim.var(v) * scale,
+                Column::BusVm(b) => sim.bus_vm(b),
+                Column::Angle(v, bus) => sim.machine_angle(v, bus),
+            },
+            Probe::BusAngle(b) => sim.bus_angle(b),
+            Probe::BusFreq(_, s) => self.freq[s],
+            Probe::Pe(d, b) => sim.device_power(d, b).re,
+            Probe::Qe(d, b) => sim.device_power(d, b).im,
+            Probe::BranchP(k) => sim.branch_power_from(k).re,
+            Probe::BranchQ(k) => sim.branch_power_from(k).im,
+            Probe::BranchI(k) => sim.branch_currents(k).0.norm(),
+            Probe::LoadP(k) => sim.load_power(k).re,
+            Probe::LoadQ(k) => sim.load_power(k).im,
         }
     }
 }
