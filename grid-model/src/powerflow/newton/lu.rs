@@ -138,31 +138,25 @@ impl StaticLu {
     /// loaded U entry updates every row. The arithmetic is row i's and row i + 1's own,
     /// in the order of a row-by-row elimination.
     fn factor_rows<const R: usize>(&mut self, i: usize) -> Result<(), usize> {
-        let (rp, dg) = (&self.row_ptr, &self.diag);
-        let len = rp[i + 1] - rp[i];
-        let cols = &self.col_idx[rp[i]..rp[i + 1]];
-        let (done, rest) = self.val.split_at_mut(rp[i]);
-        let mut rows: [&mut [f64]; R] = split_rows(&mut rest[..R * len], len);
+        let (start, len) = (self.row_ptr[i], self.row_ptr[i + 1] - self.row_ptr[i]);
+        let vals: [&[f64]; R] = std::array::from_fn(|r| {
+            let at = start + r * len;
+            &self.val[at..at + len]
+        });
         let mut row_max = [0.0f64; R];
-        for (q, &c) in cols.iter().enumerate() {
+        for (q, &c) in self.col_idx[start..start + len].iter().enumerate() {
             self.pos[c as usize] = q as u32;
-            for (row, m) in rows.iter().zip(&mut row_max) {
+            for (row, m) in vals.iter().zip(&mut row_max) {
                 // Not `f64::max`: its NaN handling costs; a NaN never compares greater.
                 if row[q].abs() > *m {
                     *m = row[q].abs();
                 }
             }
         }
-        let e = Elim {
-            rp,
-            ci: &self.col_idx,
-            dg,
-            done,
-            pos: &self.pos,
-            inv: &self.inv_pivot,
-            twin: &self.twin,
-        };
-        let n_low = dg[i] - rp[i];
+        let n_low = self.diag[i] - start;
+        let (e, rest) = self.split_at(start);
+        let mut rows: [&mut [f64]; R] = split_rows(&mut rest[..R * len], len);
+        let cols = &e.ci[start..start + len];
         let mut q = 0;
         while q < n_low {
             let k = cols[q] as usize;
@@ -177,23 +171,30 @@ impl StaticLu {
         let inv_i = accept_pivot(rows[0][n_low], row_max[0]).ok_or(i)?;
         if R == 2 {
             // Row i + 1 has column i left in its lower part: row i, now final.
-            let (done, rest) = self.val.split_at_mut(rp[i + 1]);
+            let (e, rest) = self.split_at(start + len);
             let mut second = [&mut rest[..len]];
-            let e = Elim {
-                rp,
-                ci: &self.col_idx,
-                dg,
-                done,
-                pos: &self.pos,
-                inv: &self.inv_pivot,
-                twin: &self.twin,
-            };
             e.by_pivot(i, inv_i, &mut second, n_low).ok_or(i + 1)?;
             let inv_next = accept_pivot(second[0][n_low + 1], row_max[1]).ok_or(i + 1)?;
             self.inv_pivot[i + 1] = inv_next;
         }
         self.inv_pivot[i] = inv_i;
         Ok(())
+    }
+
+    /// The final rows before value position `at`, to eliminate with, and the values from
+    /// `at` on.
+    fn split_at(&mut self, at: usize) -> (Elim<'_>, &mut [f64]) {
+        let (done, rest) = self.val.split_at_mut(at);
+        let e = Elim {
+            rp: &self.row_ptr,
+            ci: &self.col_idx,
+            dg: &self.diag,
+            done,
+            pos: &self.pos,
+            inv: &self.inv_pivot,
+            twin: &self.twin,
+        };
+        (e, rest)
     }
 
     /// Solves L·U·x = b in place (after a successful [`StaticLu::factor`]).
@@ -414,30 +415,11 @@ mod tests {
     #[test]
     fn solves_with_fill_against_dense_product() {
         let (n, rows) = example();
-        let mut rp = vec![0];
-        let mut ci = Vec::new();
-        for r in &rows {
-            ci.extend(r.iter().map(|e| e.0));
-            rp.push(ci.len());
-        }
+        let (rp, ci) = csr(&rows);
         let mut lu = StaticLu::new(n, &rp, &ci).unwrap();
         assert!(lu.nnz() > ci.len(), "the corner coupling must create fill");
-        let mut a = vec![0.0; lu.nnz()];
-        for (r, row) in rows.iter().enumerate() {
-            for &(c, v) in row {
-                a[lu.slot(r, c).unwrap()] += v;
-            }
-        }
-        lu.factor(&a).unwrap();
         let x_true: Vec<f64> = (0..n).map(|i| 1.0 + i as f64 * 0.25).collect();
-        let mut b: Vec<f64> = rows
-            .iter()
-            .map(|row| row.iter().map(|&(c, v)| v * x_true[c]).sum())
-            .collect();
-        lu.solve(&mut b);
-        for (x, t) in b.iter().zip(&x_true) {
-            assert!((x - t).abs() < 1e-12, "{x} vs {t}");
-        }
+        assert_solves(&mut lu, &rows, &x_true);
     }
 
     /// Buses on a ring with a chord, PQ (two unknowns) or PV (one), like the Jacobian: the
@@ -474,14 +456,26 @@ mod tests {
         for (r, row) in rows.iter_mut().enumerate() {
             row.push((r, 20.0));
         }
+        let (rp, ci) = csr(&rows);
+        let mut lu = StaticLu::new(n, &rp, &ci).unwrap();
+        assert!(lu.twin.iter().filter(|&&t| t).count() >= 4, "{:?}", lu.twin);
+        let x_true: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.3).collect();
+        assert_solves(&mut lu, &rows, &x_true);
+    }
+
+    /// The CSR pattern of `rows` of (column, value).
+    fn csr(rows: &[Vec<(usize, f64)>]) -> (Vec<usize>, Vec<usize>) {
         let mut rp = vec![0];
         let mut ci = Vec::new();
-        for r in &rows {
+        for r in rows {
             ci.extend(r.iter().map(|e| e.0));
             rp.push(ci.len());
         }
-        let mut lu = StaticLu::new(n, &rp, &ci).unwrap();
-        assert!(lu.twin.iter().filter(|&&t| t).count() >= 4, "{:?}", lu.twin);
+        (rp, ci)
+    }
+
+    /// Factors `rows` on `lu`'s pattern and checks that it solves `A·x = A·x_true`.
+    fn assert_solves(lu: &mut StaticLu, rows: &[Vec<(usize, f64)>], x_true: &[f64]) {
         let mut a = vec![0.0; lu.nnz()];
         for (r, row) in rows.iter().enumerate() {
             for &(c, v) in row {
@@ -489,13 +483,12 @@ mod tests {
             }
         }
         lu.factor(&a).unwrap();
-        let x_true: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.3).collect();
         let mut b: Vec<f64> = rows
             .iter()
             .map(|row| row.iter().map(|&(c, v)| v * x_true[c]).sum())
             .collect();
         lu.solve(&mut b);
-        for (x, t) in b.iter().zip(&x_true) {
+        for (x, t) in b.iter().zip(x_true) {
             assert!((x - t).abs() < 1e-12, "{x} vs {t}");
         }
     }
