@@ -127,17 +127,38 @@ pub(super) fn pack_columns(
     };
     let (g, half) = (bytes.len(), bytes.len() / 2);
     let [first, second] = packers;
-    let (mine, theirs) = std::thread::scope(|s| {
-        let other = s.spawn(|| (half..g).map(|j| pack(second, j)).collect::<Vec<_>>());
-        let mine: Vec<_> = (0..half).map(|j| pack(first, j)).collect();
-        let theirs = other.join().unwrap_or_else(|_| {
-            vec![Err(io::Error::other(
-                "a Parquet compression thread panicked",
-            ))]
-        });
-        (mine, theirs)
-    });
-    mine.into_iter().chain(theirs).collect()
+    let (mut chunks, theirs) = on_two_threads(
+        || {
+            (0..half)
+                .map(|j| pack(first, j))
+                .collect::<io::Result<Vec<_>>>()
+        },
+        || {
+            (half..g)
+                .map(|j| pack(second, j))
+                .collect::<io::Result<Vec<_>>>()
+        },
+    )?;
+    chunks.extend(theirs);
+    Ok(chunks)
+}
+
+/// Runs `here` on this thread and `there` on a second, scoped one; that thread's failure to
+/// start or its panic is an error.
+fn on_two_threads<T: Send>(
+    here: impl FnOnce() -> io::Result<T>,
+    there: impl FnOnce() -> io::Result<T> + Send,
+) -> io::Result<(T, T)> {
+    std::thread::scope(|s| {
+        let other = std::thread::Builder::new()
+            .name("parquet-pack".into())
+            .spawn_scoped(s, there)?;
+        let mine = here();
+        let theirs = other
+            .join()
+            .unwrap_or_else(|_| Err(io::Error::other("a Parquet compression thread panicked")));
+        Ok((mine?, theirs?))
+    })
 }
 
 /// A Parquet file of `DOUBLE` and `FLOAT` columns written a page of rows at a time.
@@ -271,21 +292,20 @@ impl<W: Write + Send> PageStream<W> {
         let half = w / 2;
         let (cur, bytes) = (&self.cur, &self.bytes);
         let first = &mut self.packer;
-        let (mine, theirs) = std::thread::scope(|s| {
-            let other = s.spawn(move || -> io::Result<Vec<Vec<u8>>> {
+        let (mine, theirs) = on_two_threads(
+            || {
+                (0..half)
+                    .map(|c| first.pack(cur, w, c, bytes[c]))
+                    .collect::<io::Result<Vec<_>>>()
+            },
+            move || {
                 let mut packer = Packer::new()?;
                 (half..w)
                     .map(|c| packer.pack(cur, w, c, bytes[c]))
                     .collect()
-            });
-            let mine: io::Result<Vec<Vec<u8>>> =
-                (0..half).map(|c| first.pack(cur, w, c, bytes[c])).collect();
-            let theirs = other
-                .join()
-                .unwrap_or_else(|_| Err(io::Error::other("a Parquet compression thread panicked")));
-            (mine, theirs)
-        });
-        for (c, packed) in mine?.into_iter().chain(theirs?).enumerate() {
+            },
+        )?;
+        for (c, packed) in mine.into_iter().chain(theirs).enumerate() {
             self.add_page(c, packed)?;
         }
         self.close_page()
