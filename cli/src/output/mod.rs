@@ -20,7 +20,7 @@ use parquet::schema::types::Type;
 const MEMORY_BYTES: usize = 8 << 20;
 /// Bytes of rows gathered before they are stored column by column (one tile).
 const TILE_BYTES: usize = 1 << 20;
-/// Bytes of column values gathered for the column writers at a time when closing.
+/// Bytes of column values gathered from the tiles for packing at a time when closing.
 const BLOCK_BYTES: usize = 2 << 20;
 /// Widest table (columns, `t` included) written page by page ([`pages`]). Wider tables are
 /// gathered in tiles and written as one row group at close: their pages would be short
