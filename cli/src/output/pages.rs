@@ -211,14 +211,41 @@ impl Packer {
         } else {
             values.for_each(|(v, row)| *v = row[c].to_bits());
         }
-        // Byte k of every value, then byte k + 1: one pass per stream vectorises.
+        // Byte k of every value, then byte k + 1. Eight doubles at a time are an 8×8 byte
+        // transpose in registers (a third of the instructions of a pass per stream).
+        let whole = if bytes == 8 { n - n % 8 } else { 0 };
+        for i in (0..whole).step_by(8) {
+            let mut block = [0u64; 8];
+            block.copy_from_slice(&self.column[i..i + 8]);
+            for (k, word) in transpose_bytes(block).iter().enumerate() {
+                self.split[k * n + i..k * n + i + 8].copy_from_slice(&word.to_le_bytes());
+            }
+        }
         for (k, stream) in self.split.chunks_exact_mut(n).enumerate() {
-            for (d, v) in stream.iter_mut().zip(&self.column) {
+            for (d, v) in stream[whole..].iter_mut().zip(&self.column[whole..]) {
                 *d = (v >> (8 * k)) as u8;
             }
         }
         self.zstd.compress(&self.split)
     }
+}
+
+/// The 8×8 byte matrix whose row `i` is `rows[i]`'s bytes (least significant first),
+/// transposed: byte `i` of word `k` is byte `k` of `rows[i]`. Three rounds swap blocks of
+/// 4, 2 and 1 bytes between words 4, 2 and 1 apart.
+fn transpose_bytes(mut rows: [u64; 8]) -> [u64; 8] {
+    for (s, mask) in [
+        (4, 0x0000_0000_FFFF_FFFFu64),
+        (2, 0x0000_FFFF_0000_FFFF),
+        (1, 0x00FF_00FF_00FF_00FF),
+    ] {
+        for i in (0..8).filter(|i| i & s == 0) {
+            let t = ((rows[i] >> (8 * s)) ^ rows[i + s]) & mask;
+            rows[i + s] ^= t;
+            rows[i] ^= t << (8 * s);
+        }
+    }
+    rows
 }
 
 impl<W: Write + Send> PageStream<W> {
@@ -341,5 +368,23 @@ impl<W: Write + Send> PageStream<W> {
         self.group_rows = 0;
         self.held = 0;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::transpose_bytes;
+
+    #[test]
+    fn byte_transpose_moves_byte_k_of_value_i_to_byte_i_of_word_k() {
+        let rows: [u64; 8] = std::array::from_fn(|i| {
+            u64::from_le_bytes(std::array::from_fn(|k| (16 * i + k) as u8))
+        });
+        let t = transpose_bytes(rows);
+        for (k, word) in t.iter().enumerate() {
+            for (i, byte) in word.to_le_bytes().iter().enumerate() {
+                assert_eq!(*byte, rows[i].to_le_bytes()[k], "word {k} byte {i}");
+            }
+        }
     }
 }
