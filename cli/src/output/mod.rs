@@ -240,13 +240,18 @@ impl<W: io::Write + Send> ParquetSink<W> {
             let bytes = pages::value_bytes(&descr);
             let group = (BLOCK_BYTES / (8 * total)).clamp(1, self.width);
             let mut block = vec![0.0; group * total];
-            let mut packers = [pages::Packer::new()?, pages::Packer::new()?];
+            let (mut first, mut second) = (pages::Packer::new()?, pages::Packer::new()?);
             let mut rg = writer.next_row_group().map_err(pq)?;
             for c0 in (0..self.width).step_by(group) {
                 let g = group.min(self.width - c0);
                 self.gather(c0, g, total, &mut block)?;
                 let widths = &bytes[c0..c0 + g];
-                let chunks = pages::pack_columns(&block[..g * total], total, widths, &mut packers)?;
+                let chunks = pages::pack_columns(
+                    &block[..g * total],
+                    total,
+                    widths,
+                    [&mut first, &mut second],
+                )?;
                 for (j, chunk) in chunks.into_iter().enumerate() {
                     chunk.append(&mut rg, descr.column(c0 + j), total)?;
                 }

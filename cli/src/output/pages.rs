@@ -115,7 +115,7 @@ pub(super) fn pack_columns(
     block: &[f64],
     rows: usize,
     bytes: &[usize],
-    packers: &mut [Packer; 2],
+    packers: [&mut Packer; 2],
 ) -> io::Result<Vec<Chunk>> {
     let pack = |packer: &mut Packer, j: usize| -> io::Result<Chunk> {
         let mut chunk = Chunk::new();
@@ -125,39 +125,34 @@ pub(super) fn pack_columns(
         }
         Ok(chunk)
     };
-    let (g, half) = (bytes.len(), bytes.len() / 2);
-    let [first, second] = packers;
-    let (mut chunks, theirs) = on_two_threads(
-        || {
-            (0..half)
-                .map(|j| pack(first, j))
-                .collect::<io::Result<Vec<_>>>()
-        },
-        || {
-            (half..g)
-                .map(|j| pack(second, j))
-                .collect::<io::Result<Vec<_>>>()
-        },
-    )?;
-    chunks.extend(theirs);
-    Ok(chunks)
+    in_two_halves(bytes.len(), packers, pack)
 }
 
-/// Runs `here` on this thread and `there` on a second, scoped one; that thread's failure to
+/// `pack(packer, j)` for `j` in `0..n`, in order: the first half with `packers[0]` on this
+/// thread, the rest with `packers[1]` on a second, scoped one. That thread's failure to
 /// start or its panic is an error.
-fn on_two_threads<T: Send>(
-    here: impl FnOnce() -> io::Result<T>,
-    there: impl FnOnce() -> io::Result<T> + Send,
-) -> io::Result<(T, T)> {
+fn in_two_halves<T: Send>(
+    n: usize,
+    [first, second]: [&mut Packer; 2],
+    pack: impl Fn(&mut Packer, usize) -> io::Result<T> + Sync,
+) -> io::Result<Vec<T>> {
+    let half = n / 2;
+    let pack = &pack;
     std::thread::scope(|s| {
         let other = std::thread::Builder::new()
             .name("parquet-pack".into())
-            .spawn_scoped(s, there)?;
-        let mine = here();
+            .spawn_scoped(s, move || {
+                (half..n)
+                    .map(|j| pack(second, j))
+                    .collect::<io::Result<Vec<_>>>()
+            })?;
+        let mine: io::Result<Vec<T>> = (0..half).map(|j| pack(first, j)).collect();
         let theirs = other
             .join()
             .unwrap_or_else(|_| Err(io::Error::other("a Parquet compression thread panicked")));
-        Ok((mine?, theirs?))
+        let mut all = mine?;
+        all.extend(theirs?);
+        Ok(all)
     })
 }
 
@@ -316,23 +311,11 @@ impl<W: Write + Send> PageStream<W> {
         if self.cur.len() < 2 * w || w < 2 {
             return self.end_page();
         }
-        let half = w / 2;
+        let mut other = Packer::new()?;
         let (cur, bytes) = (&self.cur, &self.bytes);
-        let first = &mut self.packer;
-        let (mine, theirs) = on_two_threads(
-            || {
-                (0..half)
-                    .map(|c| first.pack(cur, w, c, bytes[c]))
-                    .collect::<io::Result<Vec<_>>>()
-            },
-            move || {
-                let mut packer = Packer::new()?;
-                (half..w)
-                    .map(|c| packer.pack(cur, w, c, bytes[c]))
-                    .collect()
-            },
-        )?;
-        for (c, packed) in mine.into_iter().chain(theirs).enumerate() {
+        let packers = [&mut self.packer, &mut other];
+        let packed = in_two_halves(w, packers, |p, c| p.pack(cur, w, c, bytes[c]))?;
+        for (c, packed) in packed.into_iter().enumerate() {
             self.add_page(c, packed)?;
         }
         self.close_page()

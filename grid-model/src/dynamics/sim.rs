@@ -867,11 +867,16 @@ impl Simulation {
     /// Evaluates `cols` at the current state into `row`.
     pub fn sample(&self, cols: &[(String, Column)], row: &mut [f64]) {
         for ((_, c), r) in cols.iter().zip(row.iter_mut()) {
-            *r = match *c {
-                Column::Var(v, scale) => self.var(v) * scale,
-                Column::BusVm(b) => self.bus_vm(b),
-                Column::Angle(v, bus) => self.machine_angle(v, bus),
-            };
+            *r = self.column(*c);
+        }
+    }
+
+    /// The value of one standard column at the current state.
+    pub fn column(&self, c: Column) -> f64 {
+        match c {
+            Column::Var(v, scale) => self.var(v) * scale,
+            Column::BusVm(b) => self.bus_vm(b),
+            Column::Angle(v, bus) => self.machine_angle(v, bus),
         }
     }
 

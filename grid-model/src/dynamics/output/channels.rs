@@ -690,8 +690,7 @@ impl Sampler {
                 }
                 Run::Vm { col, buses } => {
                     for (r, &b) in row[*col..].iter_mut().zip(buses) {
-                        let (vr, vi) = (y[2 * b], y[2 * b + 1]);
-                        *r = (vr * vr + vi * vi).sqrt();
+                        *r = sim.bus_vm(b);
                     }
                 }
                 Run::One(c) => row[*c] = self.probe(sim, &self.set.probes[*c]),
@@ -701,11 +700,7 @@ impl Sampler {
 
     fn probe(&self, sim: &Simulation, p: &Probe) -> f64 {
         match *p {
-            Probe::Column(c) => match c {
-                Column::Var(v, scale) => sim.var(v) * scale,
-                Column::BusVm(b) => sim.bus_vm(b),
-                Column::Angle(v, bus) => sim.machine_angle(v, bus),
-            },
+            Probe::Column(c) => sim.column(c),
             Probe::BusAngle(b) => sim.bus_angle(b),
             Probe::BusFreq(_, s) => self.freq[s],
             Probe::Pe(d, b) => sim.device_power(d, b).re,
