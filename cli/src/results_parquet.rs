@@ -6,7 +6,6 @@
 //! in docs/sweeps.md ("Parquet results").
 
 use std::collections::BTreeSet;
-use std::fs::File;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -131,7 +130,7 @@ pub fn write_results(path: &Path, records: &[SweepRecord]) -> anyhow::Result<()>
         .set_compression(Compression::ZSTD(ZstdLevel::try_new(3)?))
         .set_created_by(format!("gridswitch {}", env!("CARGO_PKG_VERSION")))
         .build();
-    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let file = crate::output::create_output(path)?;
     let mut w = SerializedFileWriter::new(file, Arc::new(schema), Arc::new(props))?;
     let mut rg = w.next_row_group()?;
     let mut k = 0;
@@ -181,7 +180,8 @@ pub fn write_results(path: &Path, records: &[SweepRecord]) -> anyhow::Result<()>
 pub fn read_results(path: &Path) -> anyhow::Result<Vec<SweepRecord>> {
     use parquet::file::reader::{FileReader, SerializedFileReader};
     use parquet::record::Field;
-    let file = File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
+    let file =
+        std::fs::File::open(path).with_context(|| format!("cannot open {}", path.display()))?;
     let reader = SerializedFileReader::new(file)
         .with_context(|| format!("{} is not a Parquet file", path.display()))?;
     let mut out = Vec::new();
@@ -244,7 +244,7 @@ mod tests {
         assert_eq!(back, vec![recs[1].clone(), recs[0].clone()]);
         // The flattened columns: one per experiment key, null where a record lacks it.
         use parquet::file::reader::{FileReader, SerializedFileReader};
-        let reader = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+        let reader = SerializedFileReader::new(std::fs::File::open(&path).unwrap()).unwrap();
         let names: Vec<String> = reader
             .metadata()
             .file_metadata()

@@ -3,7 +3,7 @@
 mod pages;
 
 use std::fs::File;
-use std::io::{self, Read, Seek, SeekFrom, Write};
+use std::io::{self, BufWriter, Read, Seek, SeekFrom, Write};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -36,6 +36,23 @@ const STREAM_GROUP_BYTES: usize = 256 << 10;
 /// small; larger ones compress better).
 const MIN_PAGE_ROWS: usize = 256;
 const MAX_PAGE_ROWS: usize = 512;
+/// Bytes a Parquet file gathers before a write: large writes let the page cache take the
+/// file in large folios (a 1 MB file in 5.7 kB writes costs five times the kernel time of
+/// 256 kB writes on ext4; docs/BENCHMARKS.md).
+const WRITE_BYTES: usize = 256 << 10;
+
+/// A new, empty file at `path` for output. An existing regular file there is removed
+/// first rather than truncated: ext4 flushes a truncated-and-rewritten file at close, and
+/// truncating pages still under writeback from the previous run waits for them (4 ms for a
+/// 1 MB file against 0.2 ms for a new one, docs/BENCHMARKS.md). A symbolic link or other
+/// special file is opened as it is.
+pub fn create_output(path: &Path) -> anyhow::Result<File> {
+    if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_file()) {
+        // If it cannot be removed, `create` below truncates it or reports why not.
+        let _ = std::fs::remove_file(path);
+    }
+    File::create(path).with_context(|| format!("cannot create {}", path.display()))
+}
 
 /// Opens a trajectory file: `.parquet` (or `.pq`) for Parquet with `metadata` as file
 /// key-value metadata, anything else CSV; channel values at `precision`. With `threaded`,
@@ -46,7 +63,7 @@ pub fn open_sink(
     precision: Precision,
     threaded: bool,
 ) -> anyhow::Result<Box<dyn Sink>> {
-    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+    let file = create_output(path)?;
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -55,7 +72,8 @@ pub fn open_sink(
         Some("parquet" | "pq") => {
             let mut spill = path.as_os_str().to_owned();
             spill.push(format!(".spill-{}", std::process::id()));
-            let sink = ParquetSink::new(file, metadata.to_vec()).with_precision(precision);
+            let out = BufWriter::with_capacity(WRITE_BYTES, file);
+            let sink = ParquetSink::new(out, metadata.to_vec()).with_precision(precision);
             Box::new(sink.spill_to(spill.into()))
         }
         _ => Box::new(CsvSink::new(file).with_precision(precision)),
@@ -446,6 +464,34 @@ mod tests {
             n += 1;
         }
         assert_eq!(n, rows.len());
+    }
+
+    #[test]
+    fn create_output_replaces_a_file_and_writes_through_a_link() {
+        let dir = std::env::temp_dir().join(format!("gs-create-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("r.csv");
+        std::fs::write(&path, "an older and longer file").unwrap();
+        create_output(&path).unwrap().write_all(b"new").unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "new");
+        #[cfg(unix)]
+        {
+            let link = dir.join("link.csv");
+            std::os::unix::fs::symlink(&path, &link).unwrap();
+            create_output(&link)
+                .unwrap()
+                .write_all(b"via link")
+                .unwrap();
+            assert!(std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink());
+            assert_eq!(std::fs::read_to_string(&path).unwrap(), "via link");
+        }
+        let missing = dir.join("no-such-dir").join("r.csv");
+        let err = create_output(&missing).unwrap_err();
+        assert!(format!("{err:#}").contains("cannot create"), "{err:#}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     /// Reads every row of a trajectory Parquet file.
