@@ -270,7 +270,7 @@ impl<W: io::Write + Send> ParquetSink<W> {
                     widths,
                     [&mut first, &mut second],
                 )?;
-                for (j, chunk) in chunks.into_iter().enumerate() {
+                for (j, mut chunk) in chunks.into_iter().enumerate() {
                     chunk.append(&mut rg, descr.column(c0 + j), total)?;
                 }
             }
@@ -588,6 +588,17 @@ mod tests {
             let groups = reader.metadata().num_row_groups();
             assert_eq!(groups > 1, many, "{groups} row groups");
             assert_same_bits(&read_rows(&path), &rows);
+        }
+        // Whole pages only (no last page for the helper thread), one row, and no row.
+        for n in [512, 1, 0] {
+            let mut sink = ParquetSink::new(File::create(&path).unwrap(), Vec::new())
+                .with_budget(16 << 10, 4 << 10);
+            sink.begin(&names).unwrap();
+            for r in &rows[..n] {
+                sink.row(r[0], &r[1..]).unwrap();
+            }
+            sink.finish().unwrap();
+            assert_same_bits(&read_rows(&path), &rows[..n]);
         }
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -8,6 +8,7 @@
 //! column at close ([`pack_columns`]), on two threads.
 
 use std::io::{self, Write};
+use std::sync::mpsc::{self, Receiver, SyncSender};
 use std::sync::Arc;
 
 use parquet::basic::{Compression, Encoding, ZstdLevel};
@@ -33,54 +34,40 @@ const ZSTD_LEVEL: i32 = -1;
 const COLUMN_PAGE_VALUES: usize = 128 << 10;
 
 /// The compressed pages of one column in a row group.
+#[derive(Default)]
 pub(super) struct Chunk {
-    out: TrackedWrite<Vec<u8>>,
+    out: Vec<u8>,
+    uncompressed: i64,
+}
+
+/// A compressed page, header included, ready to append to a [`Chunk`].
+pub(super) struct PackedPage {
+    len: usize,
     uncompressed: i64,
 }
 
 impl Chunk {
-    fn new() -> Self {
-        Chunk {
-            out: TrackedWrite::new(Vec::new()),
-            uncompressed: 0,
-        }
+    /// Appends the page `packer` holds; returns the page's size in the file.
+    fn add_page(&mut self, packer: &Packer, page: PackedPage) -> usize {
+        self.out.extend_from_slice(&packer.page.inner()[..page.len]);
+        self.uncompressed += page.uncompressed;
+        page.len
     }
 
-    /// Appends a page of `n` values of `bytes` bytes each, packed by [`Packer::pack`];
-    /// returns the page's size in the file.
-    fn add_page(&mut self, packed: Vec<u8>, n: usize, bytes: usize) -> io::Result<usize> {
-        let page = Page::DataPageV2 {
-            buf: packed.into(),
-            num_values: n as u32,
-            encoding: Encoding::BYTE_STREAM_SPLIT,
-            num_nulls: 0,
-            num_rows: n as u32,
-            def_levels_byte_len: 0,
-            rep_levels_byte_len: 0,
-            is_compressed: true,
-            statistics: None,
-        };
-        let spec = SerializedPageWriter::new(&mut self.out)
-            .write_page(CompressedPage::new(page, bytes * n))
-            .map_err(pq)?;
-        self.uncompressed += spec.uncompressed_size as i64;
-        Ok(spec.bytes_written as usize)
-    }
-
-    /// Appends the chunk, `rows` values of column `descr`, to the row group.
+    /// Appends the chunk, `rows` values of column `descr`, to the row group, and empties it.
     pub(super) fn append<W: Write + Send>(
-        self,
+        &mut self,
         rg: &mut SerializedRowGroupWriter<'_, W>,
         descr: ColumnDescPtr,
         rows: usize,
     ) -> io::Result<()> {
-        let bytes = bytes::Bytes::from(self.out.into_inner().map_err(pq)?);
+        let bytes = bytes::Bytes::from(std::mem::take(&mut self.out));
         let metadata = ColumnChunkMetaData::builder(descr)
             .set_compression(Compression::ZSTD(ZstdLevel::default()))
             .set_encodings(vec![Encoding::BYTE_STREAM_SPLIT])
             .set_num_values(rows as i64)
             .set_total_compressed_size(bytes.len() as i64)
-            .set_total_uncompressed_size(self.uncompressed)
+            .set_total_uncompressed_size(std::mem::take(&mut self.uncompressed))
             .set_data_page_offset(0)
             .build()
             .map_err(pq)?;
@@ -118,10 +105,10 @@ pub(super) fn pack_columns(
     packers: [&mut Packer; 2],
 ) -> io::Result<Vec<Chunk>> {
     let pack = |packer: &mut Packer, j: usize| -> io::Result<Chunk> {
-        let mut chunk = Chunk::new();
+        let mut chunk = Chunk::default();
         for page in block[j * rows..(j + 1) * rows].chunks(COLUMN_PAGE_VALUES) {
             let packed = packer.pack(page, 1, 0, bytes[j])?;
-            chunk.add_page(packed, page.len(), bytes[j])?;
+            chunk.add_page(packer, packed);
         }
         Ok(chunk)
     };
@@ -171,17 +158,65 @@ pub(super) struct PageStream<W: Write + Send> {
     memory_bytes: usize,
     /// Packs this thread's columns of a page.
     packer: Packer,
+    /// Packs the other half of the columns of the last page.
+    helper: Option<LastPageHelper>,
     /// Bytes of a value of each column (8 for `DOUBLE`, 4 for `FLOAT`).
     bytes: Vec<usize>,
 }
 
+/// A thread, started with the stream, that packs the second half of the columns of the
+/// last page at close, when the simulation's core is free. Started early and with its
+/// buffers and zstd context sized on a page of zeros, so that none of that is left for
+/// after the run.
+struct LastPageHelper {
+    rows: SyncSender<Arc<Vec<f64>>>,
+    pages: Receiver<io::Result<Vec<Chunk>>>,
+}
+
+impl LastPageHelper {
+    /// A thread for the columns from `w / 2` of pages of `page_rows` rows of `w` columns
+    /// (`bytes[c]` bytes a value).
+    fn start(w: usize, page_rows: usize, bytes: Vec<usize>) -> io::Result<Self> {
+        let mut packer = Packer::new()?;
+        let (rows, jobs) = mpsc::sync_channel::<Arc<Vec<f64>>>(1);
+        let (done, pages) = mpsc::sync_channel(1);
+        std::thread::Builder::new()
+            .name("parquet-pack".into())
+            .spawn(move || {
+                // A failure here shows up again, and is reported, at the real pages.
+                let _ = packer.pack(&vec![0.0; page_rows], 1, 0, 8);
+                for page in jobs {
+                    let chunks = (w / 2..w)
+                        .map(|c| packer.pack(&page, w, c, bytes[c]).map(|p| packer.alone(p)))
+                        .collect();
+                    drop(page);
+                    if done.send(chunks).is_err() {
+                        break;
+                    }
+                }
+            })?;
+        Ok(LastPageHelper { rows, pages })
+    }
+
+    /// Packs the columns from `w / 2` of the row-major `rows` (`w` columns).
+    fn pack(self, rows: Arc<Vec<f64>>) -> io::Result<Receiver<io::Result<Vec<Chunk>>>> {
+        match self.rows.send(rows) {
+            Ok(()) => Ok(self.pages),
+            Err(_) => Err(io::Error::other("the Parquet packing thread stopped")),
+        }
+    }
+}
+
 /// Encodes and compresses one column of a page at a time, with buffers and a zstd context
-/// of its own.
+/// of its own, reused for every page.
 pub(super) struct Packer {
     zstd: zstd::bulk::Compressor<'static>,
     /// One column of the page as bits, and byte-stream split.
     column: Vec<u64>,
     split: Vec<u8>,
+    /// The compressed values, then the page (header and values) as it goes in the file.
+    packed: Vec<u8>,
+    page: TrackedWrite<Vec<u8>>,
 }
 
 impl Packer {
@@ -191,12 +226,15 @@ impl Packer {
             zstd: zstd::bulk::Compressor::new(ZSTD_LEVEL)?,
             column: Vec::new(),
             split: Vec::new(),
+            packed: Vec::new(),
+            page: TrackedWrite::new(Vec::new()),
         })
     }
 
-    /// Column `c` of the row-major `rows` (`w` columns) as `bytes`-byte floats (8: `DOUBLE`,
-    /// 4: `FLOAT`), `BYTE_STREAM_SPLIT` and compressed.
-    fn pack(&mut self, rows: &[f64], w: usize, c: usize, bytes: usize) -> io::Result<Vec<u8>> {
+    /// Column `c` of the row-major `rows` (`w` columns) as a data page of `bytes`-byte
+    /// floats (8: `DOUBLE`, 4: `FLOAT`), `BYTE_STREAM_SPLIT` and compressed, held until the
+    /// next call ([`Chunk::add_page`] takes it).
+    fn pack(&mut self, rows: &[f64], w: usize, c: usize, bytes: usize) -> io::Result<PackedPage> {
         let n = rows.len() / w;
         self.split.resize(bytes * n, 0);
         self.column.resize(n, 0);
@@ -221,7 +259,44 @@ impl Packer {
                 *d = (v >> (8 * k)) as u8;
             }
         }
-        self.zstd.compress(&self.split)
+        self.packed.clear();
+        self.packed
+            .reserve(zstd::zstd_safe::compress_bound(self.split.len()));
+        self.zstd
+            .compress_to_buffer(&self.split, &mut self.packed)?;
+        self.write_page(n, bytes)
+    }
+
+    /// The page this packer holds, as a chunk of its own.
+    fn alone(&self, page: PackedPage) -> Chunk {
+        let mut chunk = Chunk::default();
+        chunk.add_page(self, page);
+        chunk
+    }
+
+    /// Writes the compressed values of `n` values as a data page (header first) into the
+    /// page buffer.
+    fn write_page(&mut self, n: usize, bytes: usize) -> io::Result<PackedPage> {
+        let page = Page::DataPageV2 {
+            buf: bytes::Bytes::copy_from_slice(&self.packed),
+            num_values: n as u32,
+            encoding: Encoding::BYTE_STREAM_SPLIT,
+            num_nulls: 0,
+            num_rows: n as u32,
+            def_levels_byte_len: 0,
+            rep_levels_byte_len: 0,
+            is_compressed: true,
+            statistics: None,
+        };
+        self.page.inner_mut().clear();
+        let spec = SerializedPageWriter::new(&mut self.page)
+            .write_page(CompressedPage::new(page, bytes * n))
+            .map_err(pq)?;
+        self.page.flush()?;
+        Ok(PackedPage {
+            len: spec.bytes_written as usize,
+            uncompressed: spec.uncompressed_size as i64,
+        })
     }
 }
 
@@ -261,11 +336,19 @@ impl<W: Write + Send> PageStream<W> {
             width,
             page_rows: page_rows.max(1),
             cur: Vec::with_capacity(page_rows * width),
-            chunks: (0..width).map(|_| Chunk::new()).collect(),
+            chunks: (0..width).map(|_| Chunk::default()).collect(),
             group_rows: 0,
             held: 0,
             memory_bytes,
             packer: Packer::new()?,
+            helper: match width {
+                0 | 1 => None,
+                _ => Some(LastPageHelper::start(
+                    width,
+                    page_rows.max(1),
+                    bytes.clone(),
+                )?),
+            },
             bytes,
         })
     }
@@ -297,35 +380,38 @@ impl<W: Write + Send> PageStream<W> {
             return Ok(());
         }
         for c in 0..w {
-            let packed = self.packer.pack(&self.cur, w, c, self.bytes[c])?;
-            self.add_page(c, packed)?;
+            let page = self.packer.pack(&self.cur, w, c, self.bytes[c])?;
+            self.held += self.chunks[c].add_page(&self.packer, page);
         }
         self.close_page()
     }
 
-    /// [`Self::end_page`] for the rows left at close, half of the columns on a second thread:
-    /// the simulation has ended, so its core is free, and these rows are all that keeps the
-    /// run from finishing.
+    /// [`Self::end_page`] for the rows left at close, the second half of the columns on the
+    /// [`LastPageHelper`]'s thread.
     fn end_last_page(&mut self) -> io::Result<()> {
         let w = self.width;
-        if self.cur.len() < 2 * w || w < 2 {
+        let Some(helper) = self.helper.take() else {
+            return self.end_page();
+        };
+        if self.cur.len() < 2 * w {
             return self.end_page();
         }
-        let mut other = Packer::new()?;
-        let (cur, bytes) = (&self.cur, &self.bytes);
-        let packers = [&mut self.packer, &mut other];
-        let packed = in_two_halves(w, packers, |p, c| p.pack(cur, w, c, bytes[c]))?;
-        for (c, packed) in packed.into_iter().enumerate() {
-            self.add_page(c, packed)?;
+        let rows = Arc::new(std::mem::take(&mut self.cur));
+        let theirs = helper.pack(Arc::clone(&rows))?;
+        for c in 0..w / 2 {
+            let page = self.packer.pack(&rows, w, c, self.bytes[c])?;
+            self.held += self.chunks[c].add_page(&self.packer, page);
         }
+        let pages = theirs
+            .recv()
+            .unwrap_or_else(|_| Err(io::Error::other("the Parquet packing thread stopped")))?;
+        for (chunk, page) in self.chunks[w / 2..].iter_mut().zip(pages) {
+            chunk.out.extend_from_slice(&page.out);
+            chunk.uncompressed += page.uncompressed;
+            self.held += page.out.len();
+        }
+        self.cur = Arc::try_unwrap(rows).unwrap_or_default();
         self.close_page()
-    }
-
-    /// Appends one compressed page of the gathered rows to column `c`'s chunk.
-    fn add_page(&mut self, c: usize, packed: Vec<u8>) -> io::Result<()> {
-        let n = self.cur.len() / self.width;
-        self.held += self.chunks[c].add_page(packed, n, self.bytes[c])?;
-        Ok(())
     }
 
     /// Ends the page whose columns [`Self::add_page`] stored, and the row group when full.
@@ -344,8 +430,7 @@ impl<W: Write + Send> PageStream<W> {
         let descr = self.writer.schema_descr().clone();
         let mut rg = self.writer.next_row_group().map_err(pq)?;
         for (c, chunk) in self.chunks.iter_mut().enumerate() {
-            let done = std::mem::replace(chunk, Chunk::new());
-            done.append(&mut rg, descr.column(c), rows)?;
+            chunk.append(&mut rg, descr.column(c), rows)?;
         }
         rg.close().map_err(pq)?;
         self.group_rows = 0;
