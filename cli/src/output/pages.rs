@@ -24,10 +24,11 @@ use parquet::schema::types::{ColumnDescPtr, SchemaDescriptor, Type};
 use super::pq;
 
 /// zstd level of the pages. The low bytes of solver output are noise, so higher levels
-/// gain little; at −1 zstd no longer tries Huffman codes on the literals, which never won on
-/// trajectories: IEEE 39's file is byte for byte the one level 1 writes, for 27 % fewer
-/// instructions in the writer (docs/BENCHMARKS.md).
-const ZSTD_LEVEL: i32 = -1;
+/// gain little: from level 1 to −1 zstd no longer tries Huffman codes on the literals, which
+/// never won on trajectories (IEEE 39's file is byte for byte the same, for 27 % fewer
+/// instructions in the writer), and from −1 to −3 the file grows by 1.1 % for 13 % fewer
+/// (docs/BENCHMARKS.md).
+const ZSTD_LEVEL: i32 = -3;
 
 /// Values in a page of a column packed whole at close (1 MB of `DOUBLE`s, the `parquet`
 /// crate's default page size).
