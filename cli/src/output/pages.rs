@@ -245,19 +245,13 @@ impl Packer {
         } else {
             values.for_each(|(v, row)| *v = row[c].to_bits());
         }
-        // Byte k of every value, then byte k + 1. Eight doubles at a time are an 8×8 byte
-        // transpose in registers (a third of the instructions of a pass per stream).
-        let whole = if bytes == 8 { n - n % 8 } else { 0 };
-        for i in (0..whole).step_by(8) {
-            let mut block = [0u64; 8];
-            block.copy_from_slice(&self.column[i..i + 8]);
-            for (k, word) in transpose_bytes(block).iter().enumerate() {
-                self.split[k * n + i..k * n + i + 8].copy_from_slice(&word.to_le_bytes());
-            }
-        }
-        for (k, stream) in self.split.chunks_exact_mut(n).enumerate() {
-            for (d, v) in stream[whole..].iter_mut().zip(&self.column[whole..]) {
-                *d = (v >> (8 * k)) as u8;
+        if bytes == 8 {
+            split_bytes(&self.column, &mut self.split);
+        } else {
+            for (k, stream) in self.split.chunks_exact_mut(n).enumerate() {
+                for (d, v) in stream.iter_mut().zip(&self.column) {
+                    *d = (v >> (8 * k)) as u8;
+                }
             }
         }
         self.packed.clear();
@@ -298,6 +292,92 @@ impl Packer {
             len: spec.bytes_written as usize,
             uncompressed: spec.uncompressed_size as i64,
         })
+    }
+}
+
+/// The eight byte streams of `values` (`BYTE_STREAM_SPLIT` of doubles): `out[k * n + i]` is
+/// byte `k` (least significant first) of `values[i]`, `n = values.len()`. Sixteen values at
+/// a time are a byte transpose in SSE2 registers on x86-64 (3 instructions a value), eight
+/// at a time one in general registers, the rest a byte at a time.
+fn split_bytes(values: &[u64], out: &mut [u8]) {
+    let n = values.len();
+    assert_eq!(out.len(), 8 * n, "eight bytes a value");
+    let mut i = 0;
+    #[cfg(target_arch = "x86_64")]
+    while i + 16 <= n {
+        let block: &[u64; 16] = values[i..i + 16].try_into().expect("16 values");
+        for (k, stream) in transpose16(block).iter().enumerate() {
+            out[k * n + i..k * n + i + 16].copy_from_slice(stream);
+        }
+        i += 16;
+    }
+    while i + 8 <= n {
+        let block: [u64; 8] = values[i..i + 8].try_into().expect("8 values");
+        for (k, word) in transpose_bytes(block).iter().enumerate() {
+            out[k * n + i..k * n + i + 8].copy_from_slice(&word.to_le_bytes());
+        }
+        i += 8;
+    }
+    for (j, v) in values.iter().enumerate().skip(i) {
+        for k in 0..8 {
+            out[k * n + j] = (v >> (8 * k)) as u8;
+        }
+    }
+}
+
+/// Byte `k` of each of the sixteen `values`, for `k` in `0..8`: three rounds of byte,
+/// then two of dword and qword, interleaving (SSE2, part of x86-64).
+#[cfg(target_arch = "x86_64")]
+fn transpose16(values: &[u64; 16]) -> [[u8; 16]; 8] {
+    use std::arch::x86_64::{
+        __m128i, _mm_loadu_si128, _mm_storeu_si128, _mm_unpackhi_epi32, _mm_unpackhi_epi64,
+        _mm_unpackhi_epi8, _mm_unpacklo_epi32, _mm_unpacklo_epi64, _mm_unpacklo_epi8,
+    };
+    // SAFETY: SSE2 is part of x86-64; the loads read values[2j..2j + 2] and the stores
+    // write whole 16-byte arrays, all unaligned.
+    unsafe {
+        // r[j] holds values 2j and 2j + 1.
+        let r: [__m128i; 8] =
+            std::array::from_fn(|j| _mm_loadu_si128(values.as_ptr().add(2 * j).cast()));
+        // a[2p], a[2p + 1]: bytes of values 4p, 4p + 2 and of 4p + 1, 4p + 3, interleaved.
+        let a: [__m128i; 8] = std::array::from_fn(|j| {
+            let (x, y) = (r[j & !1], r[j | 1]);
+            if j % 2 == 0 {
+                _mm_unpacklo_epi8(x, y)
+            } else {
+                _mm_unpackhi_epi8(x, y)
+            }
+        });
+        // b[2p]: bytes 0–3 of values 4p..4p + 4, one dword per byte; b[2p + 1]: bytes 4–7.
+        let b: [__m128i; 8] = std::array::from_fn(|j| {
+            let (x, y) = (a[j & !1], a[j | 1]);
+            if j % 2 == 0 {
+                _mm_unpacklo_epi8(x, y)
+            } else {
+                _mm_unpackhi_epi8(x, y)
+            }
+        });
+        // c[4h + m]: bytes 2m, 2m + 1 of values 8h..8h + 8, one qword per byte.
+        let c: [__m128i; 8] = std::array::from_fn(|j| {
+            let (h, m) = (j / 4, j % 4);
+            let (x, y) = (b[4 * h + m / 2], b[4 * h + 2 + m / 2]);
+            if m % 2 == 0 {
+                _mm_unpacklo_epi32(x, y)
+            } else {
+                _mm_unpackhi_epi32(x, y)
+            }
+        });
+        let mut out = [[0u8; 16]; 8];
+        for (k, stream) in out.iter_mut().enumerate() {
+            let (x, y) = (c[k / 2], c[4 + k / 2]);
+            let s = if k % 2 == 0 {
+                _mm_unpacklo_epi64(x, y)
+            } else {
+                _mm_unpackhi_epi64(x, y)
+            };
+            _mm_storeu_si128(stream.as_mut_ptr().cast(), s);
+        }
+        out
     }
 }
 
@@ -442,7 +522,29 @@ impl<W: Write + Send> PageStream<W> {
 
 #[cfg(test)]
 mod tests {
-    use super::transpose_bytes;
+    use super::{split_bytes, transpose_bytes};
+
+    #[test]
+    fn byte_streams_hold_byte_k_of_every_value_in_order() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        for n in [0, 1, 7, 8, 9, 15, 16, 17, 31, 32, 40, 100] {
+            let values: Vec<u64> = (0..n)
+                .map(|_| {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    x
+                })
+                .collect();
+            let mut out = vec![0u8; 8 * n];
+            split_bytes(&values, &mut out);
+            for (i, v) in values.iter().enumerate() {
+                for (k, byte) in v.to_le_bytes().iter().enumerate() {
+                    assert_eq!(out[k * n + i], *byte, "n {n} value {i} byte {k}");
+                }
+            }
+        }
+    }
 
     #[test]
     fn byte_transpose_moves_byte_k_of_value_i_to_byte_i_of_word_k() {
