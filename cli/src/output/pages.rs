@@ -339,24 +339,20 @@ fn transpose16(values: &[u64; 16]) -> [[u8; 16]; 8] {
         // r[j] holds values 2j and 2j + 1.
         let r: [__m128i; 8] =
             std::array::from_fn(|j| _mm_loadu_si128(values.as_ptr().add(2 * j).cast()));
-        // a[2p], a[2p + 1]: bytes of values 4p, 4p + 2 and of 4p + 1, 4p + 3, interleaved.
-        let a: [__m128i; 8] = std::array::from_fn(|j| {
-            let (x, y) = (r[j & !1], r[j | 1]);
-            if j % 2 == 0 {
-                _mm_unpacklo_epi8(x, y)
-            } else {
-                _mm_unpackhi_epi8(x, y)
-            }
-        });
-        // b[2p]: bytes 0–3 of values 4p..4p + 4, one dword per byte; b[2p + 1]: bytes 4–7.
-        let b: [__m128i; 8] = std::array::from_fn(|j| {
-            let (x, y) = (a[j & !1], a[j | 1]);
-            if j % 2 == 0 {
-                _mm_unpacklo_epi8(x, y)
-            } else {
-                _mm_unpackhi_epi8(x, y)
-            }
-        });
+        // Pairs (x[2p], x[2p + 1]) byte-interleaved: low halves into 2p, high ones into 2p + 1.
+        let interleave = |x: [__m128i; 8]| -> [__m128i; 8] {
+            std::array::from_fn(|j| {
+                let (p, q) = (x[j & !1], x[j | 1]);
+                if j % 2 == 0 {
+                    _mm_unpacklo_epi8(p, q)
+                } else {
+                    _mm_unpackhi_epi8(p, q)
+                }
+            })
+        };
+        // Twice: b[2p] holds bytes 0–3 of values 4p..4p + 4, one dword per byte; b[2p + 1]
+        // bytes 4–7.
+        let b = interleave(interleave(r));
         // c[4h + m]: bytes 2m, 2m + 1 of values 8h..8h + 8, one qword per byte.
         let c: [__m128i; 8] = std::array::from_fn(|j| {
             let (h, m) = (j / 4, j % 4);
