@@ -25,15 +25,19 @@ const HEAP_PER_CASE_BYTE: usize = 13;
 /// so the block comes from the heap).
 const MAX_PREFAULT: usize = 24 << 20;
 
+/// A transparent huge page, bytes.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const HUGE: usize = 2 << 20;
+
 /// Prepares glibc's heap for one power flow of a case of `case_bytes` bytes:
 /// - keeps the large short-lived buffers (the parser's cells, the factors) on the heap,
 ///   where later allocations reuse their pages, instead of fresh mappings that are
 ///   faulted in page by page and unmapped on free (about 400 fewer page faults of 1600
 ///   on case2383wp);
+/// - keeps a second thread (the parser's, on large cases) on this heap too, instead of
+///   an arena of its own whose pages fault in one by one (about 200 on case2383wp);
 /// - grows the heap once by the size the power flow is expected to need and faults it in
-///   with one `madvise(MADV_POPULATE_WRITE)` instead of one page fault per 4 kB page
-///   (about 1000 on case2383wp). A kernel without it (before 5.14) refuses the call and
-///   the pages fault in on first use as before.
+///   ahead of use ([`populate`]).
 ///
 /// Only this one-shot command sets it.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
@@ -42,32 +46,71 @@ fn prepare_heap(case_bytes: usize) {
         .saturating_mul(HEAP_PER_CASE_BYTE)
         .min(MAX_PREFAULT);
     // SAFETY: `mallopt` only sets allocator parameters (a rejected value leaves the
-    // defaults); `malloc`/`free` are paired on the allocator Rust also uses; `sbrk(0)` only
-    // reads the program break; `madvise` on the page-aligned range between the two breaks
-    // (the heap's own mapping, with nothing live in the grown part) only populates pages.
+    // defaults); `sbrk(0)` only reads the program break; no other thread allocates yet.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
+        libc::mallopt(libc::M_ARENA_MAX, 1);
         if want == 0 {
             return;
         }
         let start = libc::sbrk(0) as usize;
-        // `black_box`: a malloc/free pair without a use is otherwise optimised away.
-        let block = std::hint::black_box(libc::malloc(want));
-        if block.is_null() {
-            return;
+        if let Some(end) = grow_heap(want) {
+            populate(start, end);
         }
-        libc::free(block);
-        let end = libc::sbrk(0) as usize;
-        let page = 4096;
-        let from = start.div_ceil(page) * page;
-        if end > from {
+    }
+}
+
+/// Grows the heap to hold a block of `bytes` (allocated and freed); the new program break.
+///
+/// # Safety
+/// Only while nothing else allocates (another thread could take the block's memory).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+unsafe fn grow_heap(bytes: usize) -> Option<usize> {
+    // `black_box`: a malloc/free pair without a use is otherwise optimised away.
+    let block = std::hint::black_box(libc::malloc(bytes));
+    if block.is_null() {
+        return None;
+    }
+    libc::free(block);
+    Some(libc::sbrk(0) as usize)
+}
+
+/// Faults in the heap between the breaks `start` and `end` (free memory of the heap's own
+/// mapping) with one `madvise(MADV_POPULATE_WRITE)` instead of one page fault per 4 kB
+/// page (about 1000 on case2383wp), on a thread of its own: the kernel's 1–1.5 ms of
+/// page clearing then runs beside the parse (a page the power flow reaches first just
+/// faults in as before). The 2 MB blocks wholly inside are asked for as transparent huge
+/// pages (`MADV_HUGEPAGE`), cleared in one go and fewer TLB misses. A kernel without
+/// these (before 5.14) refuses the calls and the pages fault in on first use as before.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn populate(start: usize, end: usize) {
+    let from = start.next_multiple_of(4096);
+    let (huge_from, huge_to) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
+    // SAFETY: both calls only change how pages of this range are backed and faulted
+    // in, never their contents, so they are safe beside the allocator's use of them.
+    unsafe {
+        if huge_to > huge_from {
             libc::madvise(
-                from as *mut libc::c_void,
-                end - from,
-                libc::MADV_POPULATE_WRITE,
+                huge_from as *mut libc::c_void,
+                huge_to - huge_from,
+                libc::MADV_HUGEPAGE,
             );
         }
+    }
+    if end <= from {
+        return;
+    }
+    // SAFETY: as above.
+    let fault_in = move || unsafe {
+        libc::madvise(
+            from as *mut libc::c_void,
+            end - from,
+            libc::MADV_POPULATE_WRITE,
+        )
+    };
+    if std::thread::Builder::new().spawn(fault_in).is_err() {
+        fault_in();
     }
 }
 
