@@ -7,7 +7,9 @@
 /// final link differs.
 fn main() {
     let target = std::env::var("TARGET").unwrap_or_default();
-    if target == "x86_64-unknown-linux-gnu" {
+    let crt_static = std::env::var("CARGO_CFG_TARGET_FEATURE")
+        .is_ok_and(|f| f.split(',').any(|x| x == "crt-static"));
+    if target == "x86_64-unknown-linux-gnu" && !crt_static {
         println!("cargo:rustc-link-arg-bin=gridswitch=-no-pie");
     }
     println!("cargo:rerun-if-changed=build.rs");
