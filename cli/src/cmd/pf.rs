@@ -154,6 +154,9 @@ pub fn run(args: &PfArgs) -> anyhow::Result<Outcome> {
                     print_json(&json_report(&case, &sol, &flows))?
                 }
             }
+            // A one-shot command: the process's exit frees the case at once (its drop is
+            // some 0.9 M instructions of small frees on case2383wp).
+            std::mem::forget(case);
             Ok(Outcome::Success)
         }
         Err(
