@@ -509,27 +509,7 @@ impl NewtonSolver {
         }
         let (ysym, _) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        // Jacobian pattern by rows (equations); Ybus is structurally symmetric, so the
-        // buses of column i are those coupled to bus i.
-        let mut rows: Vec<(usize, usize)> = vec![(0, 0); nvar];
-        let mut col_idx = Vec::new();
-        for i in (0..n).filter(|&i| th[i] != NONE) {
-            let start = col_idx.len();
-            for &j in &yri[ycp[i]..ycp[i + 1]] {
-                col_idx.extend([th[j], vv[j]].into_iter().filter(|&x| x != NONE));
-            }
-            for var in [th[i], vv[i]].into_iter().filter(|&x| x != NONE) {
-                rows[var] = (start, col_idx.len());
-            }
-        }
-        // The two equations of a bus share their columns: lay the rows out in order.
-        let mut row_ptr = vec![0usize; nvar + 1];
-        let mut cols = Vec::with_capacity(2 * col_idx.len());
-        for (r, &(s, e)) in rows.iter().enumerate() {
-            cols.extend_from_slice(&col_idx[s..e]);
-            row_ptr[r + 1] = cols.len();
-        }
-        let lu = StaticLu::new(nvar, &row_ptr, &cols).ok_or_else(|| {
+        let lu = jacobian_lu(order, &th, &vv, ycp, yri).ok_or_else(|| {
             GridError::InvalidCase(format!("{nvar} power-flow unknowns: too many"))
         })?;
         let mut map = vec![[NONE; 4]; yri.len()];
@@ -709,6 +689,38 @@ impl NewtonSolver {
     }
 }
 
+/// The static LU of the Jacobian, whose unknowns (`th`, `vv`: θ then |V| of each bus, in
+/// the bus `order`) form one dense block per bus coupled as the buses are in the Ybus
+/// pattern (`ycp`, `yri`; structurally symmetric): its fill is found on the graph of
+/// the buses with unknowns.
+fn jacobian_lu(
+    order: &[usize],
+    th: &[usize],
+    vv: &[usize],
+    ycp: &[usize],
+    yri: &[usize],
+) -> Option<StaticLu> {
+    let mut block = vec![NONE; th.len()];
+    let mut size = Vec::with_capacity(order.len());
+    for &b in order.iter().filter(|&&b| th[b] != NONE) {
+        block[b] = size.len();
+        size.push(if vv[b] == NONE { 1u8 } else { 2 });
+    }
+    let mut row_ptr = Vec::with_capacity(size.len() + 1);
+    row_ptr.push(0);
+    let mut col_idx = Vec::with_capacity(yri.len());
+    for &i in order.iter().filter(|&&b| th[b] != NONE) {
+        col_idx.extend(
+            yri[ycp[i]..ycp[i + 1]]
+                .iter()
+                .map(|&j| block[j])
+                .filter(|&k| k != NONE),
+        );
+        row_ptr.push(col_idx.len());
+    }
+    StaticLu::of_blocks(&size, &row_ptr, &col_idx)
+}
+
 /// Jacobian value positions (Pθ, Qθ, PV, QV) of every Ybus position, one LU row at a
 /// time through a scatter array. Returns `false` (map untouched) when the Ybus pattern is
 /// not structurally symmetric, which the row-wise walk needs.
@@ -883,6 +895,66 @@ mod tests {
             .join("../cases/matpower")
             .join(format!("{name}.m"));
         read_matpower(&path).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// The fill found on the bus graph and expanded to θ/|V| is the fill of the Jacobian
+    /// pattern itself, for all-PQ, PV/PQ and flat-PV roles.
+    #[test]
+    fn bus_graph_symbolic_equals_jacobian_symbolic() {
+        for name in ["case9", "case118", "case300", "case2383wp"] {
+            let case = case(name);
+            let ybus = Ybus::new(&case).unwrap();
+            let topo = Topology::new(&case);
+            let data = BusData::new(&case, &ybus, &topo);
+            let order = bus_order(&ybus);
+            let all_pq: Vec<BusRole> = data
+                .role
+                .iter()
+                .map(|&r| if r == BusRole::Pv { BusRole::Pq } else { r })
+                .collect();
+            let all_pv: Vec<BusRole> = data
+                .role
+                .iter()
+                .map(|&r| if r == BusRole::Pq { BusRole::Pv } else { r })
+                .collect();
+            for role in [data.role.clone(), all_pq, all_pv] {
+                let opts = PfOptions::default();
+                let solver = NewtonSolver::new(&ybus, &role, &order, &opts).unwrap();
+                let (ysym, _) = ybus.matrix().parts();
+                let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
+                let (rp, ci) = jacobian_pattern(&solver.th, &solver.vv, ycp, yri);
+                let direct = StaticLu::new(rp.len() - 1, &rp, &ci).unwrap();
+                assert_eq!(solver.lu.pattern(), direct.pattern(), "{name}");
+            }
+        }
+    }
+
+    /// The Jacobian's pattern by rows (equations), as CSR with repeats.
+    fn jacobian_pattern(
+        th: &[usize],
+        vv: &[usize],
+        ycp: &[usize],
+        yri: &[usize],
+    ) -> (Vec<usize>, Vec<usize>) {
+        let nvar = th.iter().chain(vv).filter(|&&x| x != NONE).count();
+        let mut rows = vec![Vec::new(); nvar];
+        for i in (0..th.len()).filter(|&i| th[i] != NONE) {
+            let cols: Vec<usize> = yri[ycp[i]..ycp[i + 1]]
+                .iter()
+                .flat_map(|&j| [th[j], vv[j]])
+                .filter(|&x| x != NONE)
+                .collect();
+            for var in [th[i], vv[i]].into_iter().filter(|&x| x != NONE) {
+                rows[var] = cols.clone();
+            }
+        }
+        let mut rp = vec![0];
+        let mut ci = Vec::new();
+        for r in rows {
+            ci.extend(r);
+            rp.push(ci.len());
+        }
+        (rp, ci)
     }
 
     /// The row-wise scatter gives the Jacobian positions the binary search gives.

@@ -3,7 +3,8 @@
 //!
 //! The symbolic pass computes the exact fill pattern once: the elimination tree, the row
 //! patterns of L, and U with the transposed pattern, all in one row-wise (CSR) array with
-//! sorted columns. Each numeric factorisation is an in-place row-by-row (IKJ) elimination
+//! sorted columns. For a matrix of dense blocks (the θ/|V| unknowns of a bus) it works on
+//! the block graph and expands the result. Each numeric factorisation is an in-place row-by-row (IKJ) elimination
 //! over that pattern, without allocation. A pivot that is small against its row, or a
 //! large multiplier, is reported so the caller can fall back to a pivoting LU.
 
@@ -36,67 +37,90 @@ impl StaticLu {
     /// Symbolic factorisation of the n×n pattern given as CSR rows (any order, duplicates
     /// allowed); the pattern is symmetrised and the diagonal added. `None` when `n` does
     /// not fit the 32-bit column indices.
+    #[cfg(test)]
     pub(super) fn new(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> Option<Self> {
+        Self::of_blocks(&vec![1; n], row_ptr, col_idx)
+    }
+
+    /// Symbolic factorisation of a matrix of dense blocks: block `b` (in elimination
+    /// order) holds `size[b]` consecutive unknowns, and the blocks are coupled as in the
+    /// CSR pattern given (any order, duplicates allowed; symmetrised, diagonal added).
+    /// The fill is found on the block graph and expanded to the unknowns: the pattern
+    /// [`StaticLu::new`] finds on the expanded matrix, for less work. `None` when the
+    /// unknowns do not fit the 32-bit column indices.
+    pub(super) fn of_blocks(size: &[u8], row_ptr: &[usize], col_idx: &[usize]) -> Option<Self> {
+        let nb = size.len();
+        let mut first = Vec::with_capacity(nb + 1);
+        first.push(0usize);
+        for &s in size {
+            first.push(first[first.len() - 1] + usize::from(s));
+        }
+        let n = first[nb];
         u32::try_from(n).ok()?;
-        let (low_ptr, low_idx) = lower_adjacency(n, row_ptr, col_idx);
-        let parent = etree(n, &low_ptr, &low_idx);
-        // Row patterns of L (the reach of each row's lower entries in the tree).
-        let mut l_ptr = vec![0usize; n + 1];
-        let mut l_idx = Vec::with_capacity(2 * low_idx.len());
-        let mut mark = vec![NONE; n];
-        let mut u_count = vec![0usize; n];
-        for k in 0..n {
-            mark[k] = k;
-            let start = l_idx.len();
-            for &i0 in &low_idx[low_ptr[k]..low_ptr[k + 1]] {
-                let mut i = i0;
-                while i != NONE && mark[i] != k {
-                    mark[i] = k;
-                    l_idx.push(i);
-                    u_count[i] += 1;
-                    i = parent[i];
-                }
+        let (low_ptr, low_idx) = lower_adjacency(nb, row_ptr, col_idx);
+        let parent = etree(nb, &low_ptr, &low_idx);
+        let (l_ptr, l_idx) = row_patterns(nb, &low_ptr, &low_idx, &parent);
+        // Unknowns of L's and U's blocks in each block row.
+        let (mut l_vars, mut u_vars) = (vec![0usize; nb], vec![0usize; nb]);
+        for k in 0..nb {
+            for &j in &l_idx[l_ptr[k]..l_ptr[k + 1]] {
+                l_vars[k] += usize::from(size[j]);
+                u_vars[j] += usize::from(size[k]);
             }
-            l_idx[start..].sort_unstable();
-            l_ptr[k + 1] = l_idx.len();
         }
         let mut rp = vec![0usize; n + 1];
-        for i in 0..n {
-            rp[i + 1] = rp[i] + (l_ptr[i + 1] - l_ptr[i]) + 1 + u_count[i];
+        for b in 0..nb {
+            for r in first[b]..first[b + 1] {
+                rp[r + 1] = rp[r] + l_vars[b] + usize::from(size[b]) + u_vars[b];
+            }
         }
-        let nnz = rp[n];
-        let mut ci = vec![0u32; nnz];
+        let mut ci = vec![0u32; rp[n]];
         let mut diag = vec![0usize; n];
+        // L's blocks and the row's own block; U's blocks follow.
         let mut u_next = vec![0usize; n];
-        for i in 0..n {
-            let len = l_ptr[i + 1] - l_ptr[i];
-            for (c, &l) in ci[rp[i]..rp[i] + len]
-                .iter_mut()
-                .zip(&l_idx[l_ptr[i]..l_ptr[i + 1]])
-            {
-                *c = l as u32;
-            }
-            diag[i] = rp[i] + len;
-            ci[diag[i]] = i as u32;
-            u_next[i] = diag[i] + 1;
-        }
-        // U(i, k) for each L(k, i): rows k ascending keep each U row sorted.
-        for k in 0..n {
-            for &i in &l_idx[l_ptr[k]..l_ptr[k + 1]] {
-                ci[u_next[i]] = k as u32;
-                u_next[i] += 1;
+        for b in 0..nb {
+            for r in first[b]..first[b + 1] {
+                let mut p = rp[r];
+                for &j in &l_idx[l_ptr[b]..l_ptr[b + 1]] {
+                    for v in first[j]..first[j + 1] {
+                        ci[p] = v as u32;
+                        p += 1;
+                    }
+                }
+                diag[r] = p + (r - first[b]);
+                for v in first[b]..first[b + 1] {
+                    ci[p] = v as u32;
+                    p += 1;
+                }
+                u_next[r] = p;
             }
         }
-        let twin = twin_rows(&rp, &ci);
-        Some(StaticLu {
-            twin,
-            row_ptr: rp,
-            col_idx: ci,
+        // U(j, k) for each L(k, j): block rows k ascending keep each U row sorted.
+        for k in 0..nb {
+            for &j in &l_idx[l_ptr[k]..l_ptr[k + 1]] {
+                for r in first[j]..first[j + 1] {
+                    for v in first[k]..first[k + 1] {
+                        ci[u_next[r]] = v as u32;
+                        u_next[r] += 1;
+                    }
+                }
+            }
+        }
+        Some(Self::with_pattern(rp, ci, diag))
+    }
+
+    /// The factors on a pattern, with sorted columns and the diagonal at `diag`.
+    fn with_pattern(row_ptr: Vec<usize>, col_idx: Vec<u32>, diag: Vec<usize>) -> Self {
+        let (n, nnz) = (diag.len(), col_idx.len());
+        StaticLu {
+            twin: twin_rows(&row_ptr, &col_idx),
+            row_ptr,
+            col_idx,
             diag,
             val: vec![0.0; nnz],
             inv_pivot: vec![0.0; n],
             pos: vec![0; n],
-        })
+        }
     }
 
     /// Number of stored entries of L + U.
@@ -370,6 +394,34 @@ fn lower_adjacency(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> (Vec<usize
         next[hi] += 1;
     }
     (count, idx)
+}
+
+/// Row patterns of L (columns sorted): the reach of each row's lower entries in the
+/// elimination tree.
+fn row_patterns(
+    n: usize,
+    low_ptr: &[usize],
+    low_idx: &[usize],
+    parent: &[usize],
+) -> (Vec<usize>, Vec<usize>) {
+    let mut l_ptr = vec![0usize; n + 1];
+    let mut l_idx = Vec::with_capacity(2 * low_idx.len());
+    let mut mark = vec![NONE; n];
+    for k in 0..n {
+        mark[k] = k;
+        let start = l_idx.len();
+        for &i0 in &low_idx[low_ptr[k]..low_ptr[k + 1]] {
+            let mut i = i0;
+            while i != NONE && mark[i] != k {
+                mark[i] = k;
+                l_idx.push(i);
+                i = parent[i];
+            }
+        }
+        l_idx[start..].sort_unstable();
+        l_ptr[k + 1] = l_idx.len();
+    }
+    (l_ptr, l_idx)
 }
 
 /// Elimination tree of the symmetric pattern (Liu's algorithm with path compression).
