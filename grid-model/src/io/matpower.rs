@@ -42,74 +42,9 @@ pub fn parse_matpower(text: &str, file: &Path) -> Result<Case, ParseError> {
     if u32::try_from(text.len()).is_err() {
         return Err(err(file, 0, "file", "larger than 4 GiB"));
     }
-    let fields = match split_point(text) {
-        Some(at) if text.len() >= TWO_THREAD_BYTES => fields_in_two(text, file, at),
-        _ => None,
-    };
-    let fields = match fields {
-        Some(f) => f,
-        None => collect_fields(&mut Lexer::new(text, file), file)?,
-    };
+    let mut lexer = Lexer::new(text, file);
+    let fields = collect_fields(&mut lexer, file)?;
     build_case(&fields, file)
-}
-
-/// Files at least this large are lexed in two halves on two threads (a thread costs
-/// some 50 µs; case2383wp's 341 kB take about 1 ms to lex).
-const TWO_THREAD_BYTES: usize = 128 << 10;
-
-/// The start of the line beginning with `mpc.` nearest the middle of `text`: a statement
-/// start where a second lexer can begin.
-fn split_point(text: &str) -> Option<usize> {
-    const START: &str = "\nmpc.";
-    let mid = text.len() / 2;
-    let before = text.get(..mid)?.rfind(START).map(|p| p + 1);
-    // Forward only as far as a nearer start could be.
-    let reach = before.map_or(text.len(), |b| {
-        (mid + (mid - b) + START.len()).min(text.len())
-    });
-    let after = text
-        .get(mid..reach)
-        .and_then(|t| t.find(START))
-        .map(|p| mid + p + 1);
-    match (before, after) {
-        (Some(b), Some(a)) => Some(if mid - b <= a - mid { b } else { a }),
-        (b, a) => b.or(a),
-    }
-}
-
-/// Number of newlines in `bytes` (summed in blocks the compiler vectorises).
-fn count_newlines(bytes: &[u8]) -> usize {
-    bytes
-        .chunks(1 << 12)
-        .map(|c| c.iter().map(|&b| u32::from(b == b'\n')).sum::<u32>() as usize)
-        .sum()
-}
-
-/// The fields of `text` lexed as `text[..at]` on this thread and `text[at..]` on another,
-/// or `None` when the halves do not give what one lexer would (a statement of the first
-/// half running past `at`, an error in either: the caller then lexes the text whole and
-/// reports the error as usual) or the thread cannot be started. `at` must be a line start.
-fn fields_in_two<'a>(text: &'a str, file: &Path, at: usize) -> Option<Fields<'a>> {
-    let (first, second) = std::thread::scope(|s| {
-        let second = std::thread::Builder::new()
-            .spawn_scoped(s, || {
-                let mut lx = Lexer::new(text, file);
-                // The lexer's line at `at`: every newline before it counts once.
-                let line = 1 + count_newlines(text.as_bytes().get(..at)?);
-                (lx.i, lx.line) = (at, line);
-                collect_fields(&mut lx, file).ok()
-            })
-            .ok()?;
-        let mut lx = Lexer::new(text.get(..at)?, file);
-        let first = collect_fields(&mut lx, file)
-            .ok()
-            .filter(|_| !lx.cut_statement);
-        Some((first, second.join().ok()?))
-    })?;
-    let mut fields = first?;
-    // Later statements replace earlier ones of the same name, as in one pass.
-    fields.extend(second?);
-    Some(fields)
 }
 
 // ---------------------------------------------------------------------------
@@ -167,8 +102,6 @@ struct Lexer<'a, 'f> {
     line: usize,
     ahead: [Option<Token<'a>>; 2],
     n_ahead: usize,
-    /// Whether a statement was ended by the end of the text rather than `;` or a newline.
-    cut_statement: bool,
 }
 
 impl<'a, 'f> Lexer<'a, 'f> {
@@ -180,7 +113,6 @@ impl<'a, 'f> Lexer<'a, 'f> {
             line: 1,
             ahead: [None, None],
             n_ahead: 0,
-            cut_statement: false,
         }
     }
 
@@ -564,7 +496,6 @@ fn skip_statement(lx: &mut Lexer<'_, '_>) -> Result<(), ParseError> {
             _ => {}
         }
     }
-    lx.cut_statement = true;
     Ok(())
 }
 
@@ -1153,49 +1084,6 @@ mpc.areas = [1 1];
         assert!(!case.branches[1].in_service);
         assert_eq!(case.warnings.len(), 1, "{:?}", case.warnings);
         assert!(case.warnings[0].contains("mpc.areas"));
-    }
-
-    /// The two-thread lexing gives the case one lexer gives, bit for bit, at every
-    /// statement start of MINI and at the split point of the larger cases.
-    #[test]
-    fn two_thread_lexing_equals_one() {
-        let one = |text: &str, file: &Path| {
-            let fields = collect_fields(&mut Lexer::new(text, file), file).unwrap();
-            format!("{:?}", build_case(&fields, file).unwrap())
-        };
-        let two = |text: &str, file: &Path, at: usize| {
-            let fields = fields_in_two(text, file, at).expect("two halves");
-            format!("{:?}", build_case(&fields, file).unwrap())
-        };
-        let file = Path::new("mini.m");
-        let starts: Vec<usize> = MINI.match_indices("\nmpc.").map(|(p, _)| p + 1).collect();
-        assert_eq!(starts.len(), 7);
-        for &at in &starts {
-            assert_eq!(one(MINI, file), two(MINI, file, at), "split at {at}");
-        }
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../cases/matpower");
-        for name in ["case9", "case300", "case2383wp"] {
-            let path = dir.join(format!("{name}.m"));
-            let text = std::fs::read_to_string(&path).unwrap();
-            let at = split_point(&text).unwrap();
-            assert_eq!(one(&text, &path), two(&text, &path, at), "{name}");
-        }
-    }
-
-    /// A statement continued past the split, or an error, sends the text to one lexer.
-    #[test]
-    fn two_thread_lexing_declines_a_cut_statement() {
-        // One lexer reads `mpc.areas` as part of `x`'s statement.
-        let text = MINI.replace("mpc.areas", "x = 1 ...\nmpc.areas");
-        let at = text.find("\nmpc.areas").unwrap() + 1;
-        assert!(fields_in_two(&text, Path::new("m.m"), at).is_none());
-        let case = parse_matpower(&text, Path::new("m.m")).unwrap();
-        assert!(case.warnings.is_empty(), "{:?}", case.warnings);
-        let bad = MINI.replace("mpc.gencost = [2 0", "mpc.gencost = [2 = 0");
-        let at = bad.find("\nmpc.branch").unwrap() + 1;
-        assert!(fields_in_two(&bad, Path::new("m.m"), at).is_none());
-        let e = parse_matpower(&bad, Path::new("m.m")).unwrap_err();
-        assert_eq!(e.field, "gencost");
     }
 
     #[test]
