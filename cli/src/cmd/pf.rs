@@ -34,8 +34,6 @@ const HUGE: usize = 2 << 20;
 ///   where later allocations reuse their pages, instead of fresh mappings that are
 ///   faulted in page by page and unmapped on free (about 400 fewer page faults of 1600
 ///   on case2383wp);
-/// - keeps a second thread (the parser's, on large cases) on this heap too, instead of
-///   an arena of its own whose pages fault in one by one (about 200 on case2383wp);
 /// - grows the heap once by the size the power flow is expected to need and faults it in
 ///   ahead of use ([`populate`]).
 ///
@@ -50,7 +48,6 @@ fn prepare_heap(case_bytes: usize) {
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
-        libc::mallopt(libc::M_ARENA_MAX, 1);
         if want == 0 {
             return;
         }
