@@ -44,10 +44,11 @@ const WRITE_BYTES: usize = 256 << 10;
 /// A new, empty file at `path` for output. An existing regular file there is removed
 /// first rather than truncated: ext4 flushes a truncated-and-rewritten file at close, and
 /// truncating pages still under writeback from the previous run waits for them (4 ms for a
-/// 1 MB file against 0.2 ms for a new one, docs/BENCHMARKS.md). A symbolic link or other
-/// special file is opened as it is.
+/// 1 MB file against 0.2 ms for a new one, docs/BENCHMARKS.md). A symbolic link, a
+/// read-only file or another special file is opened as it is (a read-only one then fails).
 pub fn create_output(path: &Path) -> anyhow::Result<File> {
-    if std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_file()) {
+    let replaceable = |m: std::fs::Metadata| m.file_type().is_file() && !m.permissions().readonly();
+    if std::fs::symlink_metadata(path).is_ok_and(replaceable) {
         // If it cannot be removed, `create` below truncates it or reports why not.
         let _ = std::fs::remove_file(path);
     }
@@ -487,6 +488,15 @@ mod tests {
                 .file_type()
                 .is_symlink());
             assert_eq!(std::fs::read_to_string(&path).unwrap(), "via link");
+        }
+        let locked = dir.join("locked.csv");
+        std::fs::write(&locked, "keep").unwrap();
+        let mut perms = std::fs::metadata(&locked).unwrap().permissions();
+        perms.set_readonly(true);
+        std::fs::set_permissions(&locked, perms).unwrap();
+        // Root may write a read-only file anyway; nobody may replace it unasked.
+        if create_output(&locked).is_ok() {
+            assert!(std::fs::metadata(&locked).unwrap().permissions().readonly());
         }
         let missing = dir.join("no-such-dir").join("r.csv");
         let err = create_output(&missing).unwrap_err();
