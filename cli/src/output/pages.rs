@@ -3,9 +3,10 @@
 //! reused for every page) at once; a row group is assembled from the compressed column
 //! chunks when they reach the memory budget, and at close. On the writer thread
 //! ([`grid_model::dynamics::output::Threaded`]) the compression therefore runs beside the
-//! simulation instead of after it. Used for tables narrow enough that a page of every column
-//! fits the budget ([`super::ParquetSink`] chooses). Wider tables are packed column by
-//! column at close ([`pack_columns`]), on two threads.
+//! simulation instead of after it, and only the last page is left for after the run (half
+//! of its columns on a [`LastPageHelper`] thread). Used for tables narrow enough that a page
+//! of every column fits the budget ([`super::ParquetSink`] chooses). Wider tables are packed
+//! column by column at close ([`pack_columns`]), on two threads.
 
 use std::io::{self, Write};
 use std::sync::mpsc::{self, Receiver, SyncSender};
