@@ -492,7 +492,7 @@ impl<W: Write + Send> PageStream<W> {
         self.close_page()
     }
 
-    /// Ends the page whose columns [`Self::add_page`] stored, and the row group when full.
+    /// Ends the page whose columns were added to the chunks, and the row group when full.
     fn close_page(&mut self) -> io::Result<()> {
         self.group_rows += self.cur.len() / self.width;
         self.cur.clear();
