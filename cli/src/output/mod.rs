@@ -584,30 +584,29 @@ mod tests {
         let path = dir.join("p.parquet");
         let (names, rows) = seven_channels();
         // Pages of 256 rows; a 16 kB budget closes a row group every page or two, and the
-        // last page and row group are partial. Then one row group for the whole run.
-        for (memory, many) in [(16 << 10, true), (1 << 30, false)] {
+        // last page and row group are partial. Then one row group for the whole run. Then
+        // whole pages only (no last page for the helper thread), one row, and no row.
+        let cases = [
+            (16 << 10, 3001, Some(true)),
+            (1 << 30, 3001, Some(false)),
+            (16 << 10, 512, None),
+            (16 << 10, 1, None),
+            (16 << 10, 0, None),
+        ];
+        for (memory, n, many) in cases {
             let mut sink = ParquetSink::new(File::create(&path).unwrap(), Vec::new())
                 .with_budget(memory, 4 << 10);
             sink.begin(&names).unwrap();
             assert!(sink.stream.is_some(), "8 columns are written page by page");
-            for r in &rows {
-                sink.row(r[0], &r[1..]).unwrap();
-            }
-            sink.finish().unwrap();
-            let reader = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
-            let groups = reader.metadata().num_row_groups();
-            assert_eq!(groups > 1, many, "{groups} row groups");
-            assert_same_bits(&read_rows(&path), &rows);
-        }
-        // Whole pages only (no last page for the helper thread), one row, and no row.
-        for n in [512, 1, 0] {
-            let mut sink = ParquetSink::new(File::create(&path).unwrap(), Vec::new())
-                .with_budget(16 << 10, 4 << 10);
-            sink.begin(&names).unwrap();
             for r in &rows[..n] {
                 sink.row(r[0], &r[1..]).unwrap();
             }
             sink.finish().unwrap();
+            if let Some(many) = many {
+                let reader = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
+                let groups = reader.metadata().num_row_groups();
+                assert_eq!(groups > 1, many, "{groups} row groups");
+            }
             assert_same_bits(&read_rows(&path), &rows[..n]);
         }
         std::fs::remove_dir_all(&dir).ok();
