@@ -37,14 +37,14 @@ const STREAM_GROUP_BYTES: usize = 256 << 10;
 const MIN_PAGE_ROWS: usize = 256;
 const MAX_PAGE_ROWS: usize = 512;
 /// Bytes a Parquet file gathers before a write: large writes let the page cache take the
-/// file in large folios (a 1 MB file in 5.7 kB writes costs five times the kernel time of
-/// 256 kB writes on ext4; docs/BENCHMARKS.md).
+/// file in large folios (a 1 MB file in 5.7 kB writes takes five times as long as in 256 kB
+/// writes on ext4; docs/BENCHMARKS.md).
 const WRITE_BYTES: usize = 256 << 10;
 
 /// A new, empty file at `path` for output. An existing regular file there is removed
 /// first rather than truncated: ext4 flushes a truncated-and-rewritten file at close, and
-/// truncating pages still under writeback from the previous run waits for them (4 ms for a
-/// 1 MB file against 0.2 ms for a new one, docs/BENCHMARKS.md). A symbolic link, a
+/// truncating pages still under writeback from the previous run waits for them (a 1 MB
+/// file rewritten in a loop: 2.8–3.9 ms a time against 0.3–0.7 ms, docs/BENCHMARKS.md). A symbolic link, a
 /// read-only file or another special file is opened as it is (a read-only one then fails).
 pub fn create_output(path: &Path) -> anyhow::Result<File> {
     let replaceable = |m: std::fs::Metadata| m.file_type().is_file() && !m.permissions().readonly();
