@@ -537,6 +537,14 @@ mod tests {
         (names, rows)
     }
 
+    /// Writes `rows` (`t` first) through a begun `sink` and closes it.
+    fn finish_with(sink: &mut ParquetSink<File>, rows: &[Vec<f64>]) {
+        for r in rows {
+            sink.row(r[0], &r[1..]).unwrap();
+        }
+        sink.finish().unwrap();
+    }
+
     fn assert_same_bits(back: &[Vec<f64>], rows: &[Vec<f64>]) {
         assert_eq!(back.len(), rows.len());
         for (a, b) in back.iter().zip(rows) {
@@ -598,10 +606,7 @@ mod tests {
                 .with_budget(memory, 4 << 10);
             sink.begin(&names).unwrap();
             assert!(sink.stream.is_some(), "8 columns are written page by page");
-            for r in &rows[..n] {
-                sink.row(r[0], &r[1..]).unwrap();
-            }
-            sink.finish().unwrap();
+            finish_with(&mut sink, &rows[..n]);
             if let Some(many) = many {
                 let reader = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
                 let groups = reader.metadata().num_row_groups();
@@ -633,10 +638,7 @@ mod tests {
                 sink = sink.tiles_only();
             }
             sink.begin(&names).unwrap();
-            for r in &rows {
-                sink.row(r[0], &r[1..]).unwrap();
-            }
-            sink.finish().unwrap();
+            finish_with(&mut sink, &rows);
             let reader = SerializedFileReader::new(File::open(&path).unwrap()).unwrap();
             let schema = reader.metadata().file_metadata().schema_descr_ptr();
             let types: Vec<_> = schema.columns().iter().map(|c| c.physical_type()).collect();

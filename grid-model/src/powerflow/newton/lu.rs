@@ -4,8 +4,8 @@
 //! The symbolic pass computes the exact fill pattern once: the elimination tree, the row
 //! patterns of L, and U with the transposed pattern, all in one row-wise (CSR) array with
 //! sorted columns. For a matrix of dense blocks (the θ/|V| unknowns of a bus) it works on
-//! the block graph and expands the result. Each numeric factorisation is an in-place row-by-row (IKJ) elimination
-//! over that pattern, without allocation. A pivot that is small against its row, or a
+//! the block graph and expands the result. Each numeric factorisation is an in-place
+//! row-by-row (IKJ) elimination over that pattern, without allocation. A pivot that is small against its row, or a
 //! large multiplier, is reported so the caller can fall back to a pivoting LU.
 
 const NONE: usize = usize::MAX;
