@@ -352,10 +352,12 @@ struct NewtonSolver {
     /// Variable index of each bus's angle and magnitude (`NONE` when fixed).
     th: Vec<usize>,
     vv: Vec<usize>,
-    /// Per Ybus value position: Jacobian value positions (Pθ, Qθ, PV, QV).
-    map: Vec<[usize; 4]>,
-    /// Jacobian values on the LU pattern (zero at fill positions).
-    jac: Vec<f64>,
+    /// Per Ybus value position: positions (Pθ, Qθ, PV, QV) of the Jacobian's values on
+    /// the LU pattern (`SLOT_NONE` for none).
+    map: Vec<[u32; 4]>,
+    /// The LU pattern's positions that no Jacobian value takes (fill), zeroed before the
+    /// Jacobian is stamped into the factor's own values.
+    fill: Vec<u32>,
     lu: StaticLu,
     /// faer's partially pivoted LU, built when the static pivots are rejected.
     pivoting: Option<PivotingLu>,
@@ -365,6 +367,9 @@ struct NewtonSolver {
     v: Vec<c64>,
     i: Vec<c64>,
 }
+
+/// No Jacobian value (a `map` entry).
+const SLOT_NONE: u32 = u32::MAX;
 
 fn singular(context: &str) -> GridError {
     GridError::Singular {
@@ -436,9 +441,13 @@ impl PivotingLu {
         })
     }
 
-    /// Solves J·x = f in place for the Jacobian values `jac`.
-    fn solve(&mut self, jac: &[f64], f: &mut [f64]) -> Result<(), GridError> {
-        self.jt.val_mut().copy_from_slice(jac);
+    /// The Jacobian's values on the static LU's pattern (Jᵀ's CSC is J's CSR).
+    fn values_mut(&mut self) -> &mut [f64] {
+        self.jt.val_mut()
+    }
+
+    /// Solves J·x = f in place for the Jacobian values stamped in.
+    fn solve(&mut self, f: &mut [f64]) -> Result<(), GridError> {
         self.sym
             .factorize_numeric_lu(
                 &mut self.num,
@@ -468,7 +477,7 @@ impl Clone for NewtonSolver {
             th: self.th.clone(),
             vv: self.vv.clone(),
             map: self.map.clone(),
-            jac: self.jac.clone(),
+            fill: self.fill.clone(),
             lu: self.lu.clone(),
             pivoting: None,
             use_pivoting: self.use_pivoting,
@@ -509,18 +518,21 @@ impl NewtonSolver {
         }
         let (ysym, _) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        let lu = jacobian_lu(order, &th, &vv, ycp, yri).ok_or_else(|| {
-            GridError::InvalidCase(format!("{nvar} power-flow unknowns: too many"))
-        })?;
-        let mut map = vec![[NONE; 4]; yri.len()];
+        let lu = jacobian_lu(order, &th, &vv, ycp, yri)
+            .filter(|lu| u32::try_from(lu.nnz()).is_ok_and(|n| n < SLOT_NONE))
+            .ok_or_else(|| {
+                GridError::InvalidCase(format!("{nvar} power-flow unknowns: too many"))
+            })?;
+        let mut map = vec![[SLOT_NONE; 4]; yri.len()];
         if !scatter_slots(&lu, ycp, yri, &th, &vv, &mut map) {
             slot_by_search(&lu, ycp, yri, &th, &vv, &mut map);
         }
+        let fill = fill_slots(lu.nnz(), &map);
         Ok(NewtonSolver {
             th,
             vv,
             map,
-            jac: vec![0.0; lu.nnz()],
+            fill,
             lu,
             pivoting: None,
             use_pivoting: opts.pivoting,
@@ -531,11 +543,23 @@ impl NewtonSolver {
         })
     }
 
-    /// Solves J·x = F in place in `self.f`: the static-pivot LU, or faer's pivoting LU
-    /// from the first rejected pivot on.
-    fn solve_step(&mut self) -> Result<(), GridError> {
+    /// Stamps the Jacobian at the voltages `mismatch` left and solves J·x = F in place in
+    /// `self.f`: the static-pivot LU (stamped straight into its values, factored in
+    /// place), or faer's pivoting LU from the first rejected pivot on.
+    fn solve_step(&mut self, net: Net, data: &BusData, vm: &[f64]) -> Result<(), GridError> {
+        let stamp = Stamp {
+            th: &self.th,
+            map: &self.map,
+            v: &self.v,
+            i: &self.i,
+        };
         if !self.use_pivoting {
-            if self.lu.factor(&self.jac).is_ok() {
+            let jv = self.lu.values_mut();
+            for &p in &self.fill {
+                jv[p as usize] = 0.0;
+            }
+            stamp.write(net, data, vm, jv);
+            if self.lu.factor_in_place().is_ok() {
                 self.lu.solve(&mut self.f);
                 return Ok(());
             }
@@ -547,7 +571,9 @@ impl NewtonSolver {
                 .pivoting
                 .insert(PivotingLu::new(&self.lu, self.supernodal)?),
         };
-        lu.solve(&self.jac, &mut self.f)
+        // Its values are zero at the fill from the start and never factored over.
+        stamp.write(net, data, vm, lu.values_mut());
+        lu.solve(&mut self.f)
     }
 
     /// Fills `self.f` with the mismatch at (vm, va); returns (max |F|, bus of the max).
@@ -591,60 +617,6 @@ impl NewtonSolver {
         (worst, at)
     }
 
-    /// Restamps the Jacobian at the voltages left in `self.v` / `self.i` by `mismatch`.
-    fn stamp(&mut self, net: Net, data: &BusData, vm: &[f64]) {
-        let (ysym, yval) = (net.ybus.matrix().symbolic(), net.val);
-        let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        let jv = &mut self.jac;
-        let jj = c64::new(0.0, 1.0);
-        for j in 0..self.v.len() {
-            if self.th[j] == NONE {
-                continue;
-            }
-            let vj = self.v[j];
-            let ej = if vm[j] != 0.0 {
-                vj / vm[j]
-            } else {
-                c64::new(1.0, 0.0)
-            };
-            for p in ycp[j]..ycp[j + 1] {
-                let [pt, qt, pv, qv] = self.map[p];
-                let i = yri[p];
-                let vi = self.v[i];
-                let ds_dth = -jj * vi * (yval[p] * vj).conj();
-                let ds_dvm = vi * (yval[p] * ej).conj();
-                if pt != NONE {
-                    jv[pt] = ds_dth.re;
-                }
-                if qt != NONE {
-                    jv[qt] = ds_dth.im;
-                }
-                if pv != NONE {
-                    jv[pv] = ds_dvm.re;
-                }
-                if qv != NONE {
-                    jv[qv] = ds_dvm.im;
-                }
-            }
-            // Diagonal terms: current injection and voltage-dependent load.
-            let p = net.ybus.diag_slot(j);
-            let [pt, qt, pv, qv] = self.map[p];
-            let (vi, ii) = (self.v[j], self.i[j]);
-            let d_th = jj * vi * ii.conj();
-            let d = &data.sd[j];
-            let d_vm =
-                ii.conj() * ej + c64::new(d[2] + 2.0 * d[4] * vm[j], d[3] + 2.0 * d[5] * vm[j]);
-            jv[pt] += d_th.re;
-            if qt != NONE {
-                jv[qt] += d_th.im;
-            }
-            if pv != NONE {
-                jv[pv] += d_vm.re;
-                jv[qv] += d_vm.im;
-            }
-        }
-    }
-
     /// Newton iterations from (vm, va); returns the final max mismatch.
     #[allow(clippy::too_many_arguments)]
     fn run(
@@ -670,8 +642,7 @@ impl NewtonSolver {
                     worst_bus: data.number.get(at).copied().unwrap_or(0),
                 });
             }
-            self.stamp(net, data, vm);
-            self.solve_step()?;
+            self.solve_step(net, data, vm)?;
             if self.f.iter().any(|x| !x.is_finite()) {
                 return Err(singular("power-flow Jacobian"));
             }
@@ -685,6 +656,72 @@ impl NewtonSolver {
             }
             it += 1;
             *iterations += 1;
+        }
+    }
+}
+
+/// What the Jacobian is stamped from: the unknowns, the value positions, and the bus
+/// voltages and currents of the last mismatch.
+#[derive(Clone, Copy)]
+struct Stamp<'a> {
+    th: &'a [usize],
+    map: &'a [[u32; 4]],
+    v: &'a [c64],
+    i: &'a [c64],
+}
+
+impl Stamp<'_> {
+    /// Writes the Jacobian's values into `jv` (the LU pattern's values; the fill is left
+    /// as it is).
+    fn write(self, net: Net, data: &BusData, vm: &[f64], jv: &mut [f64]) {
+        let (ysym, yval) = (net.ybus.matrix().symbolic(), net.val);
+        let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
+        let jj = c64::new(0.0, 1.0);
+        for j in 0..self.v.len() {
+            if self.th[j] == NONE {
+                continue;
+            }
+            let vj = self.v[j];
+            let ej = if vm[j] != 0.0 {
+                vj / vm[j]
+            } else {
+                c64::new(1.0, 0.0)
+            };
+            for p in ycp[j]..ycp[j + 1] {
+                let [pt, qt, pv, qv] = self.map[p];
+                let i = yri[p];
+                let vi = self.v[i];
+                let ds_dth = -jj * vi * (yval[p] * vj).conj();
+                let ds_dvm = vi * (yval[p] * ej).conj();
+                if pt != SLOT_NONE {
+                    jv[pt as usize] = ds_dth.re;
+                }
+                if qt != SLOT_NONE {
+                    jv[qt as usize] = ds_dth.im;
+                }
+                if pv != SLOT_NONE {
+                    jv[pv as usize] = ds_dvm.re;
+                }
+                if qv != SLOT_NONE {
+                    jv[qv as usize] = ds_dvm.im;
+                }
+            }
+            // Diagonal terms: current injection and voltage-dependent load.
+            let p = net.ybus.diag_slot(j);
+            let [pt, qt, pv, qv] = self.map[p];
+            let (vi, ii) = (self.v[j], self.i[j]);
+            let d_th = jj * vi * ii.conj();
+            let d = &data.sd[j];
+            let d_vm =
+                ii.conj() * ej + c64::new(d[2] + 2.0 * d[4] * vm[j], d[3] + 2.0 * d[5] * vm[j]);
+            jv[pt as usize] += d_th.re;
+            if qt != SLOT_NONE {
+                jv[qt as usize] += d_th.im;
+            }
+            if pv != SLOT_NONE {
+                jv[pv as usize] += d_vm.re;
+                jv[qv as usize] += d_vm.im;
+            }
         }
     }
 }
@@ -730,7 +767,7 @@ fn scatter_slots(
     yri: &[usize],
     th: &[usize],
     vv: &[usize],
-    map: &mut [[usize; 4]],
+    map: &mut [[u32; 4]],
 ) -> bool {
     let n = th.len();
     // tpos[q] for q = (j, i) in column i: the position of (i, j) in column j.
@@ -747,7 +784,7 @@ fn scatter_slots(
         }
     }
     let (rp, ci) = lu.pattern();
-    let mut at = vec![NONE; rp.len() - 1];
+    let mut at = vec![SLOT_NONE; rp.len() - 1];
     for i in 0..n {
         // k = 0: the P row of bus i (Pθ, PV); k = 1: its Q row (Qθ, QV).
         for (k, r) in [(0, th[i]), (1, vv[i])] {
@@ -755,20 +792,34 @@ fn scatter_slots(
                 continue;
             }
             for pos in rp[r]..rp[r + 1] {
-                at[ci[pos] as usize] = pos;
+                // In range: the pattern has fewer than 2³² entries (`slot_by_search`).
+                at[ci[pos] as usize] = pos as u32;
             }
             for q in ycp[i]..ycp[i + 1] {
                 let j = yri[q];
-                let slot = |c: usize| if c == NONE { NONE } else { at[c] };
+                let slot = |c: usize| if c == NONE { SLOT_NONE } else { at[c] };
                 map[tpos[q]][k] = slot(th[j]);
                 map[tpos[q]][k + 2] = slot(vv[j]);
             }
             for pos in rp[r]..rp[r + 1] {
-                at[ci[pos] as usize] = NONE;
+                at[ci[pos] as usize] = SLOT_NONE;
             }
         }
     }
     true
+}
+
+/// The LU pattern's positions (of `nnz`) that no Jacobian value in `map` takes.
+fn fill_slots(nnz: usize, map: &[[u32; 4]]) -> Vec<u32> {
+    let mut taken = vec![false; nnz];
+    let mut n_taken = 0;
+    for &p in map.iter().flatten().filter(|&&p| p != SLOT_NONE) {
+        taken[p as usize] = true;
+        n_taken += 1;
+    }
+    let mut fill = Vec::with_capacity(nnz - n_taken);
+    fill.extend((0..nnz as u32).filter(|&p| !taken[p as usize]));
+    fill
 }
 
 /// [`scatter_slots`] by a binary search per entry, for any pattern.
@@ -778,18 +829,15 @@ fn slot_by_search(
     yri: &[usize],
     th: &[usize],
     vv: &[usize],
-    map: &mut [[usize; 4]],
+    map: &mut [[u32; 4]],
 ) {
     let n = th.len();
     for j in 0..n {
         for p in ycp[j]..ycp[j + 1] {
             let i = yri[p];
-            let slot = |r: usize, c: usize| {
-                if r == NONE || c == NONE {
-                    NONE
-                } else {
-                    lu.slot(r, c).unwrap_or(NONE)
-                }
+            let slot = |r: usize, c: usize| match (r, c) {
+                (NONE, _) | (_, NONE) => SLOT_NONE,
+                _ => lu.slot(r, c).map_or(SLOT_NONE, |p| p as u32),
             };
             map[p] = [
                 slot(th[i], th[j]),
@@ -968,7 +1016,7 @@ mod tests {
         let solver = NewtonSolver::new(&ybus, &data.role, &order, &PfOptions::default()).unwrap();
         let (ysym, _) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        let mut scattered = vec![[NONE; 4]; yri.len()];
+        let mut scattered = vec![[SLOT_NONE; 4]; yri.len()];
         assert!(scatter_slots(
             &solver.lu,
             ycp,
@@ -977,10 +1025,19 @@ mod tests {
             &solver.vv,
             &mut scattered
         ));
-        let mut searched = vec![[NONE; 4]; yri.len()];
+        let mut searched = vec![[SLOT_NONE; 4]; yri.len()];
         slot_by_search(&solver.lu, ycp, yri, &solver.th, &solver.vv, &mut searched);
         assert_eq!(scattered, searched);
-        assert!(searched.iter().flatten().any(|&s| s != NONE));
+        // The Jacobian's positions and the fill share out the pattern.
+        let mut owner = vec![0u8; solver.lu.nnz()];
+        for &p in searched.iter().flatten().filter(|&&p| p != SLOT_NONE) {
+            owner[p as usize] += 1;
+        }
+        for &p in &solver.fill {
+            owner[p as usize] += 2;
+        }
+        assert!(owner.iter().all(|&o| o == 1 || o == 2), "{owner:?}");
+        assert!(owner.contains(&1) && owner.contains(&2));
     }
 
     /// The static-pivot LU keeps its pivots on case300 and lands on the same

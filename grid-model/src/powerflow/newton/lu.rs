@@ -142,8 +142,21 @@ impl StaticLu {
 
     /// Factors the matrix whose values (on this pattern, zero at fill positions) are `a`.
     /// Errors with the row of a rejected pivot or multiplier.
+    #[cfg(test)]
     pub(super) fn factor(&mut self, a: &[f64]) -> Result<(), usize> {
         self.val.copy_from_slice(a);
+        self.factor_in_place()
+    }
+
+    /// The values on this pattern: the matrix's before [`StaticLu::factor_in_place`]
+    /// (zero at fill positions), L's and U's after.
+    pub(super) fn values_mut(&mut self) -> &mut [f64] {
+        &mut self.val
+    }
+
+    /// Factors the matrix held in [`StaticLu::values_mut`] in place. Errors with the row
+    /// of a rejected pivot or multiplier (the values are then spoilt).
+    pub(super) fn factor_in_place(&mut self) -> Result<(), usize> {
         let mut i = 0;
         while i < self.diag.len() {
             if self.twin[i] {
