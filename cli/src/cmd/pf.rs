@@ -17,9 +17,10 @@ use crate::args::{Format, PfArgs};
 /// MATPOWER case39 (New England 39-bus), embedded so `gridswitch pf` works anywhere.
 const CASE39: &str = include_str!("../../../cases/matpower/case39.m");
 
-/// Heap a power flow needs per byte of its MATPOWER file, roughly (case2383wp: 4.2 MB of
-/// heap for 341 kB).
-const HEAP_PER_CASE_BYTE: usize = 13;
+/// Heap a power flow needs per byte of its MATPOWER file, with a margin: the heap grows by
+/// 8.0–10.3 bytes per byte (case300 8.3, case2383wp 10.3 (3.5 MB for 341 kB),
+/// case_ACTIVSg2000 8.6, case_ACTIVSg10k 8.0).
+const HEAP_PER_CASE_BYTE: usize = 11;
 
 /// The most heap faulted in ahead of the power flow (below the mmap threshold set here,
 /// so the block comes from the heap).
