@@ -45,6 +45,86 @@ fn digits_into(b: &[u8], mut i: usize, mant: &mut u64) -> usize {
 /// when the fast path does not apply to that prefix.
 #[inline]
 pub(crate) fn fast_prefix(b: &[u8]) -> Option<(f64, usize)> {
+    match short_prefix(b) {
+        Some(read) => read,
+        None => digit_by_digit(b),
+    }
+}
+
+/// Eight bytes from `b[i..]` (the caller checks the length), first byte lowest.
+#[inline(always)]
+fn word(b: &[u8], i: usize) -> u64 {
+    let mut w = [0u8; 8];
+    w.copy_from_slice(&b[i..i + 8]);
+    u64::from_le_bytes(w)
+}
+
+/// How many of the eight bytes of `w`, from the first, are ASCII digits, and `w` less
+/// `'0'` in every byte (the digits' values; the bytes past the first non-digit are
+/// garbage).
+#[inline(always)]
+fn digit_run(w: u64) -> (usize, u64) {
+    let d = w.wrapping_sub(0x3030_3030_3030_3030);
+    // A byte is not a digit when its d is ≥ 0x80 (below '0'), or ≥ 10 (then d + 0x76
+    // reaches 0x80). A digit neither borrows nor carries into the next byte.
+    let non_digit = (d | d.wrapping_add(0x7676_7676_7676_7676)) & 0x8080_8080_8080_8080;
+    ((non_digit.trailing_zeros() / 8) as usize, d)
+}
+
+/// The value of the first `n` (1..=7) digits whose values are the bytes of `d`.
+#[inline(always)]
+fn digits_value(d: u64, n: usize) -> u64 {
+    // Shifted to the top bytes, the digits are the last of eight with leading zeros.
+    let v = d << (64 - 8 * n);
+    let v = (v & 0x0F0F_0F0F_0F0F_0F0F).wrapping_mul(2561) >> 8;
+    let v = (v & 0x00FF_00FF_00FF_00FF).wrapping_mul(6_553_601) >> 16;
+    (v & 0x0000_FFFF_0000_FFFF).wrapping_mul(42_949_672_960_001) >> 32
+}
+
+/// [`fast_prefix`] eight bytes at a time for the usual short numbers (a sign, up to seven
+/// digits, a point and up to seven more, no exponent): `Some` with its result, or `None`
+/// to leave the number to [`digit_by_digit`].
+#[inline(always)]
+fn short_prefix(b: &[u8]) -> Option<Option<(f64, usize)>> {
+    if b.len() < 17 {
+        return None;
+    }
+    let neg = b[0] == b'-';
+    let i = usize::from(neg || b[0] == b'+');
+    let (n_int, d) = digit_run(word(b, i));
+    if n_int == 8 {
+        return None;
+    }
+    let int = if n_int > 0 { digits_value(d, n_int) } else { 0 };
+    let mut end = i + n_int;
+    let (mut mant, mut n_frac) = (int, 0);
+    if b[end] == b'.' {
+        let (n, d) = digit_run(word(b, end + 1));
+        if n == 8 {
+            return None;
+        }
+        if n > 0 {
+            mant = int * POW10_INT[n] + digits_value(d, n);
+        }
+        (n_frac, end) = (n, end + 1 + n);
+    }
+    if matches!(b[end], b'e' | b'E') {
+        return None;
+    }
+    if n_int + n_frac == 0 {
+        return Some(None);
+    }
+    // At most 14 digits: exact in f64, as is the power of ten.
+    let m = mant as f64;
+    let v = if n_frac == 0 { m } else { m / POW10[n_frac] };
+    Some(Some((if neg { -v } else { v }, end)))
+}
+
+/// 10ⁿ for the digit counts of [`short_prefix`].
+const POW10_INT: [u64; 8] = [1, 10, 100, 1000, 10_000, 100_000, 1_000_000, 10_000_000];
+
+/// [`fast_prefix`] one digit at a time, for any length and with an exponent.
+fn digit_by_digit(b: &[u8]) -> Option<(f64, usize)> {
     let mut i = 0;
     let neg = match b.first()? {
         b'-' => {
@@ -201,10 +281,68 @@ mod tests {
                 assert_eq!(got, want, "{s}");
             }
         }
+        // Eight bytes at a time and digit by digit agree on every prefix, whatever follows.
+        let tails = [
+            "",
+            ";1",
+            "\t16\t0.1",
+            " ...",
+            "e5",
+            "E-3",
+            "...",
+            ".5",
+            "]",
+            "\n",
+            "x",
+            "-",
+            "0123456789",
+            ".",
+            "..",
+        ];
+        let mut strings: Vec<&str> = all.iter().map(String::as_str).collect();
+        for &s in &EDGES {
+            strings.push(s);
+        }
+        for s in strings {
+            for tail in tails {
+                let t = format!("{s}{tail}{}", " ".repeat(24));
+                for from in 0..s.len().min(2) {
+                    let b = &t.as_bytes()[from..];
+                    let want = digit_by_digit(b).map(|(v, n)| (v.to_bits(), n));
+                    let got = fast_prefix(b).map(|(v, n)| (v.to_bits(), n));
+                    assert_eq!(got, want, "{:?}", &t[from..]);
+                }
+            }
+        }
         for bad in [
             "", "-", "+", ".", "e5", "1e", "1e+", "1.2.3", "1,5", "0x10", "--1", "1 ",
         ] {
             assert_eq!(parse_f64(bad), bad.parse::<f64>().ok(), "{bad:?}");
         }
     }
+
+    /// Numbers at the edges of the eight-byte path: 7 and 8 digits on either side of the
+    /// point, signs, points without digits.
+    const EDGES: [&str; 20] = [
+        "1234567",
+        "12345678",
+        "-1234567",
+        "+12345678",
+        "1234567.1234567",
+        "1234567.12345678",
+        "12345678.1",
+        "0.0000001",
+        ".1234567",
+        ".12345678",
+        "-.5",
+        "+.",
+        "-",
+        "+",
+        "-0",
+        "0.",
+        "7.",
+        "9999999.9999999",
+        "0000000",
+        "00000000",
+    ];
 }
