@@ -52,12 +52,60 @@ fn prepare_heap(case_bytes: usize) {
         if want == 0 {
             return;
         }
-        let start = libc::sbrk(0) as usize;
-        if let Some(end) = grow_heap(want) {
-            populate(start, end);
+        let Some(start) = align_heap_top() else {
+            return;
+        };
+        // Whole huge pages from the boundary on. The block reaches a little past them so
+        // that the free top's header, written at its end, lies outside: a huge page cannot
+        // back a 2 MB block with a 4 kB page already in it.
+        let bytes = want.next_multiple_of(HUGE);
+        if let Some(brk) = grow_heap(bytes + 64) {
+            populate(start, (start + bytes).min(brk));
         }
     }
 }
+
+/// Where the next block served by the heap's free top would start: that chunk's 16-byte
+/// header sits at the top's start, the program break less the top's size (glibc's main
+/// arena, contiguous).
+///
+/// # Safety
+/// Only while nothing else allocates.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+unsafe fn heap_top() -> Option<usize> {
+    // `mallinfo` (not `mallinfo2`, glibc 2.33) keeps the binary to older glibc; the top
+    // is far below its `int` limit here.
+    let top_size = usize::try_from(libc::mallinfo().keepcost).ok()?;
+    Some((libc::sbrk(0) as usize).checked_sub(top_size)? + 16)
+}
+
+/// Moves the start of the heap's free top to a 2 MB boundary, so that what the power flow
+/// allocates lies in whole transparent huge pages: the bytes below the boundary go to a
+/// block that is never freed nor written (address space only). Returns where the free
+/// top then starts (the boundary, unless glibc placed the block elsewhere).
+///
+/// # Safety
+/// Only while nothing else allocates.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+unsafe fn align_heap_top() -> Option<usize> {
+    let top = heap_top()?;
+    let mut boundary = top.next_multiple_of(HUGE);
+    // A block this large comes from the top, not from a freed chunk.
+    if boundary - top < MIN_PAD {
+        boundary += HUGE;
+    }
+    // A block of n bytes takes n + 8 rounded up to 16 from its header on, so the next
+    // block's bytes start `boundary - top` after this one's.
+    // `black_box`: an allocation only tested for null is otherwise optimised away.
+    if std::hint::black_box(libc::malloc(boundary - top - 8)).is_null() {
+        return Some(top);
+    }
+    heap_top()
+}
+
+/// The smallest block left below the boundary by [`align_heap_top`].
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+const MIN_PAD: usize = 256 << 10;
 
 /// Grows the heap to hold a block of `bytes` (allocated and freed); the new program break.
 ///
@@ -74,13 +122,13 @@ unsafe fn grow_heap(bytes: usize) -> Option<usize> {
     Some(libc::sbrk(0) as usize)
 }
 
-/// Faults in the heap between the breaks `start` and `end` (free memory of the heap's own
-/// mapping) with one `madvise(MADV_POPULATE_WRITE)` instead of one page fault per 4 kB
-/// page (about 1000 on case2383wp), on a thread of its own: the kernel's 1–1.5 ms of
-/// page clearing then runs beside the parse (a page the power flow reaches first just
-/// faults in as before). The 2 MB blocks wholly inside are asked for as transparent huge
-/// pages (`MADV_HUGEPAGE`), cleared in one go and fewer TLB misses. A kernel without
-/// these (before 5.14) refuses the calls and the pages fault in on first use as before.
+/// Faults in the heap between `start` and `end` (free memory of the heap's own mapping)
+/// with one `madvise(MADV_POPULATE_WRITE)` instead of one page fault per page, on a
+/// thread of its own, beside the parse (a page the power flow reaches first just faults
+/// in as before). The 2 MB blocks wholly inside are asked for as transparent huge pages
+/// (`MADV_HUGEPAGE`): 4 MB then take ≈ 0.1 ms to fault in and 0.03 ms to unmap at exit,
+/// against 1.5 and 0.4 ms in 4 kB pages (this VM). A kernel without these (before 5.14,
+/// or THP off) refuses the calls or uses 4 kB pages; pages then fault in on first use.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn populate(start: usize, end: usize) {
     let from = start.next_multiple_of(4096);
