@@ -284,11 +284,29 @@ struct Elim<'a> {
 }
 
 impl Elim<'_> {
+    /// Where column `c` of a pivot row's U part sits in the row being eliminated.
+    ///
+    /// The symbolic pass makes every column of U(k, ·), for k in a row's lower pattern, a
+    /// column of that row (the pattern is closed under fill), so `pos` holds its position,
+    /// set for this row: indexing without bounds checks keeps the elimination's inner
+    /// loops to their loads, products and stores.
+    #[inline(always)]
+    fn at(&self, c: u32, row_len: usize) -> usize {
+        debug_assert!((c as usize) < self.pos.len());
+        // SAFETY: `c` is a column of the pattern, less than its order, `pos.len()`.
+        let p = unsafe { *self.pos.get_unchecked(c as usize) } as usize;
+        debug_assert!(p < row_len);
+        p
+    }
+
     /// Subtracts `l` times U(k, ·) from `u_from` on (the first U entry is column k + 1).
     fn sub_row(&self, k: usize, u_from: usize, l: f64, row: &mut [f64]) {
         let u = self.dg[k] + 1 + u_from..self.rp[k + 1];
+        let len = row.len();
         for (&c, &ukc) in self.ci[u.clone()].iter().zip(&self.done[u]) {
-            row[self.pos[c as usize] as usize] -= l * ukc;
+            let p = self.at(c, len);
+            // SAFETY: `p < row.len()` ([`Elim::at`]).
+            unsafe { *row.get_unchecked_mut(p) -= l * ukc };
         }
     }
 
@@ -313,10 +331,12 @@ impl Elim<'_> {
             return Some(());
         }
         let u = self.dg[k] + 1..self.rp[k + 1];
+        let len = rows[0].len();
         for (&c, &ukc) in self.ci[u.clone()].iter().zip(&self.done[u]) {
-            let p = self.pos[c as usize] as usize;
+            let p = self.at(c, len);
             for (row, &l) in rows.iter_mut().zip(&l) {
-                row[p] -= l * ukc;
+                // SAFETY: `p < len`, the length of every row ([`Elim::at`]).
+                unsafe { *row.get_unchecked_mut(p) -= l * ukc };
             }
         }
         Some(())
@@ -356,10 +376,13 @@ impl Elim<'_> {
         let m = self.rp[k + 2] - u1;
         let cols = &self.ci[u1..u1 + m];
         let (a0, a1) = (&self.done[u0..u0 + m], &self.done[u1..u1 + m]);
+        let len = rows[0].len();
         for ((&c, &x0), &x1) in cols.iter().zip(a0).zip(a1) {
-            let p = self.pos[c as usize] as usize;
+            let p = self.at(c, len);
             for ((row, &l0), &l1) in rows.iter_mut().zip(&l0).zip(&l1) {
-                row[p] = row[p] - l0 * x0 - l1 * x1;
+                // SAFETY: `p < len`, the length of every row ([`Elim::at`]).
+                let x = unsafe { row.get_unchecked_mut(p) };
+                *x = *x - l0 * x0 - l1 * x1;
             }
         }
         Some(())
