@@ -237,17 +237,26 @@ impl StaticLu {
     /// Solves L·U·x = b in place (after a successful [`StaticLu::factor`]).
     pub(super) fn solve(&self, b: &mut [f64]) {
         let (rp, ci, dg, val) = (&self.row_ptr, &self.col_idx, &self.diag, &self.val);
-        for i in 0..dg.len() {
+        let n = dg.len();
+        assert_eq!(b.len(), n);
+        // The b entry of column c; every column of the pattern is below its order n.
+        let at = |b: &[f64], c: u32| {
+            debug_assert!((c as usize) < n);
+            // SAFETY: c < n = b.len().
+            unsafe { *b.get_unchecked(c as usize) }
+        };
+        for i in 0..n {
             let mut s = b[i];
-            for p in rp[i]..dg[i] {
-                s -= val[p] * b[ci[p] as usize];
+            for (&v, &c) in val[rp[i]..dg[i]].iter().zip(&ci[rp[i]..dg[i]]) {
+                s -= v * at(b, c);
             }
             b[i] = s;
         }
-        for i in (0..dg.len()).rev() {
+        for i in (0..n).rev() {
             let mut s = b[i];
-            for p in dg[i] + 1..rp[i + 1] {
-                s -= val[p] * b[ci[p] as usize];
+            let u = dg[i] + 1..rp[i + 1];
+            for (&v, &c) in val[u.clone()].iter().zip(&ci[u]) {
+                s -= v * at(b, c);
             }
             b[i] = s / val[dg[i]];
         }
