@@ -168,7 +168,7 @@ impl<'a, 'f> Lexer<'a, 'f> {
                 while let Some(&c) = bytes.get(i) {
                     if matches!(c, b' ' | b'\t' | b'\r' | b',') {
                         i += 1;
-                    } else if is_word_char(c) && !bytes[i..].starts_with(b"...") {
+                    } else if is_word_char(c) && !(c == b'.' && bytes[i..].starts_with(b"...")) {
                         let s = i;
                         // A number read straight away, when it is the whole word.
                         let (mut val, mut read) = (f64::NAN, false);
