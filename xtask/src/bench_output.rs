@@ -159,16 +159,19 @@ fn measure(
     Ok(t)
 }
 
+/// Python that parses case2383wp for PYPOWER (then `solve(ppc)` runs `runpf`).
+const PYPOWER_SETUP: &str = "import sys, time\n\
+     sys.path.insert(0, 'grid-model/tests/data/pf')\n\
+     from make_pypower_refs import parse_m, solve\n\
+     ppc = parse_m('cases/matpower/case2383wp.m')\n";
+
+/// One timed `runpf`, printed in seconds.
+const PYPOWER_SOLVE: &str =
+    "t = time.perf_counter(); solve(ppc); print(time.perf_counter() - t, flush=True)";
+
 /// PYPOWER's `runpf` on case2383wp, timed inside Python (parse excluded), `runs` times.
 fn pypower(runs: usize) -> anyhow::Result<Vec<f64>> {
-    let script = format!(
-        "import sys, time\n\
-         sys.path.insert(0, 'grid-model/tests/data/pf')\n\
-         from make_pypower_refs import parse_m, solve\n\
-         ppc = parse_m('cases/matpower/case2383wp.m')\n\
-         for _ in range({runs}):\n\
-         \x20   t = time.perf_counter(); solve(ppc); print(time.perf_counter() - t)\n"
-    );
+    let script = format!("{PYPOWER_SETUP}for _ in range({runs}):\n    {PYPOWER_SOLVE}\n");
     let out = Command::new("python3")
         .current_dir(runner::repo())
         .args(["-c", &script])
@@ -181,6 +184,48 @@ fn pypower(runs: usize) -> anyhow::Result<Vec<f64>> {
         .lines()
         .map(|l| l.trim().parse::<f64>().context("PYPOWER timing"))
         .collect()
+}
+
+/// Our `pf` process and PYPOWER's `runpf` in turn, `runs` rounds: one Python process
+/// solves the parsed case each time it reads a line, between two of our runs, so both
+/// are timed in the same machine state. Returns (ours, PYPOWER) wall times, s.
+fn paired(exe: &Path, base: &[&str], runs: usize) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+    use std::io::{BufRead, BufReader, Write};
+    let script = format!(
+        "{PYPOWER_SETUP}print('ready', flush=True)\nfor _ in sys.stdin:\n    {PYPOWER_SOLVE}\n"
+    );
+    let mut py = Command::new("python3")
+        .current_dir(runner::repo())
+        .args(["-W", "ignore", "-c", &script])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .context("cannot run python3")?;
+    let (Some(mut to_py), Some(from_py)) = (py.stdin.take(), py.stdout.take()) else {
+        bail!("PYPOWER: no pipes");
+    };
+    let mut lines = BufReader::new(from_py).lines();
+    let mut next = || -> anyhow::Result<String> {
+        lines
+            .next()
+            .context("PYPOWER stopped")?
+            .context("PYPOWER output")
+    };
+    if next()? != "ready" {
+        bail!("PYPOWER did not start");
+    }
+    let (mut ours, mut theirs) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        let mut cmd = Command::new(exe);
+        cmd.current_dir(runner::repo()).args(base);
+        ours.push(time(&mut cmd)?.wall);
+        writeln!(to_py)?;
+        theirs.push(next()?.trim().parse::<f64>().context("PYPOWER timing")?);
+    }
+    drop(to_py);
+    py.wait()?;
+    Ok((ours, theirs))
 }
 
 /// Runs the measurements; returns whether every run succeeded.
@@ -296,6 +341,28 @@ pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
                 let _ = writeln!(
                     doc,
                     "; PYPOWER not run: {}",
+                    format!("{e:#}").lines().next().unwrap_or("")
+                );
+            }
+        }
+        match paired(&exe, &base, runs.max(1)) {
+            Ok((w, p)) => {
+                let min = |x: &[f64]| x.iter().copied().fold(f64::INFINITY, f64::min) * 1e3;
+                let _ = writeln!(
+                    doc,
+                    "\nThe same, paired ({} rounds of one `pf` process then one PYPOWER `runpf`): ours median {:.1} ms (min {:.1}), PYPOWER median {:.1} ms (min {:.1}) — {:.1}× (medians).",
+                    w.len(),
+                    median(&w) * 1e3,
+                    min(&w),
+                    median(&p) * 1e3,
+                    min(&p),
+                    median(&p) / median(&w)
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    doc,
+                    "\nPaired PYPOWER not run: {}",
                     format!("{e:#}").lines().next().unwrap_or("")
                 );
             }

@@ -7,7 +7,8 @@
 //!   `docs/BENCHMARKS.md`.
 //! - `cargo xtask bench-output [--runs N] [--large N] [--pf N] [--write]`: the cost of
 //!   `simulate --out` (CSV, Parquet, writer thread or inline) on IEEE 39 and ACTIVSg2000,
-//!   and `pf case2383wp.m` against PYPOWER, on whole processes (wall and CPU).
+//!   and `pf case2383wp.m` against PYPOWER, on whole processes (wall and CPU); PYPOWER
+//!   runs back to back after ours, then paired with ours round by round.
 //! - `cargo xtask validate`: runs the release simulate on every ANDES reference in
 //!   `tests/data/reference/andes` and compares with
 //!   `grid_model::dynamics::trajectory::compare`; exits non-zero on a failure.
