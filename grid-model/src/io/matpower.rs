@@ -625,11 +625,21 @@ struct RowReader<'r, 'a> {
 }
 
 impl RowReader<'_, '_> {
+    // Each accessor returns the value the lexer read straight away when it is one; the
+    // rest (a cell lexed as text, a bad value) goes to an out-of-line `*_slow`.
+
+    #[inline]
     fn num(&self, col: usize) -> Result<f64, ParseError> {
         let val = self.row.cells[col].val;
         if !val.is_nan() {
             return Ok(val);
         }
+        self.num_slow(col)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn num_slow(&self, col: usize) -> Result<f64, ParseError> {
         let cell = self.row.cell(col);
         parse_number(cell.text).ok_or_else(|| {
             err(
@@ -642,7 +652,18 @@ impl RowReader<'_, '_> {
     }
 
     /// A number that must be finite: `Inf` is accepted only for limits (QMAX, PMAX, RATE_A, …).
+    #[inline]
     fn fin(&self, col: usize) -> Result<f64, ParseError> {
+        let val = self.row.cells[col].val;
+        if val.is_finite() {
+            return Ok(val);
+        }
+        self.fin_slow(col)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn fin_slow(&self, col: usize) -> Result<f64, ParseError> {
         let v = self.num(col)?;
         if v.is_finite() {
             return Ok(v);
@@ -659,7 +680,19 @@ impl RowReader<'_, '_> {
         ))
     }
 
+    #[inline]
     fn int(&self, col: usize) -> Result<i64, ParseError> {
+        let v = self.row.cells[col].val;
+        // NaN and ±Inf have a NaN fraction: they take the slow path.
+        if v.fract() == 0.0 && v.abs() <= 4.0e9 {
+            return Ok(v as i64);
+        }
+        self.int_slow(col)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn int_slow(&self, col: usize) -> Result<i64, ParseError> {
         let v = self.num(col)?;
         if v.fract() != 0.0 || !v.is_finite() || v.abs() > 4.0e9 {
             let field = format!("{}.{}", self.table, self.cols[col]);
@@ -673,19 +706,28 @@ impl RowReader<'_, '_> {
         Ok(v as i64)
     }
 
+    #[inline]
     fn bus_number(&self, col: usize) -> Result<u32, ParseError> {
         let v = self.int(col)?;
-        u32::try_from(v).ok().filter(|&n| n > 0).ok_or_else(|| {
-            let field = format!("{}.{}", self.table, self.cols[col]);
-            err(
-                self.file,
-                self.row.cell(col).line,
-                &field,
-                format!("expected a positive bus number, found {v}"),
-            )
-        })
+        match u32::try_from(v) {
+            Ok(n) if n > 0 => Ok(n),
+            _ => Err(self.bus_number_error(col, v)),
+        }
     }
 
+    #[cold]
+    #[inline(never)]
+    fn bus_number_error(&self, col: usize, v: i64) -> ParseError {
+        let field = format!("{}.{}", self.table, self.cols[col]);
+        err(
+            self.file,
+            self.row.cell(col).line,
+            &field,
+            format!("expected a positive bus number, found {v}"),
+        )
+    }
+
+    #[inline]
     fn status(&self, col: usize) -> Result<bool, ParseError> {
         Ok(self.num(col)? > 0.0)
     }
