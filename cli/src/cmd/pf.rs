@@ -35,17 +35,20 @@ const HUGE: usize = 2 << 20;
 ///   where later allocations reuse their pages, instead of fresh mappings that are
 ///   faulted in page by page and unmapped on free (about 400 fewer page faults of 1600
 ///   on case2383wp);
-/// - grows the heap once by the size the power flow is expected to need and faults it in
-///   ahead of use ([`populate`]).
+/// - starts the power flow's part of the heap on a 2 MB boundary ([`align_heap_top`]),
+///   grows it once by the size the power flow is expected to need, in whole transparent
+///   huge pages, and faults it in ahead of use ([`populate`]).
 ///
-/// Only this one-shot command sets it.
+/// Only this one-shot command sets it. Where glibc lays the heap out otherwise than
+/// expected, the hints land beside the power flow's memory: it then faults in as usual.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
 fn prepare_heap(case_bytes: usize) {
     let want = case_bytes
         .saturating_mul(HEAP_PER_CASE_BYTE)
         .min(MAX_PREFAULT);
     // SAFETY: `mallopt` only sets allocator parameters (a rejected value leaves the
-    // defaults); `sbrk(0)` only reads the program break; no other thread allocates yet.
+    // defaults); the helpers only allocate, free and read the program break, and need
+    // (their `# Safety`) that no other thread allocates: none has started yet.
     unsafe {
         libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
         libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
