@@ -174,13 +174,19 @@ impl<'a, 'f> Lexer<'a, 'f> {
                         let (mut val, mut read) = (f64::NAN, false);
                         if let Some((v, n)) = super::number::fast_prefix(&bytes[s..]) {
                             let j = s + n;
-                            let ends_word = match bytes.get(j) {
-                                None => true,
-                                Some(&d) => !is_word_char(d) || bytes[j..].starts_with(b"..."),
+                            // Usually a separator follows; anything else is checked in
+                            // full: the number must be the whole word, and a trailing `.`
+                            // that begins a `...` is not the number's.
+                            let clean = match bytes.get(j) {
+                                None | Some(b' ' | b'\t' | b';' | b'\n' | b'\r' | b',' | b']') => {
+                                    true
+                                }
+                                Some(&d) => {
+                                    (!is_word_char(d) || bytes[j..].starts_with(b"..."))
+                                        && !(bytes[j - 1] == b'.' && bytes[j..].starts_with(b".."))
+                                }
                             };
-                            // A trailing `.` that begins a `...` is not the number's.
-                            let dot_cont = bytes[j - 1] == b'.' && bytes[j..].starts_with(b"..");
-                            if ends_word && !dot_cont {
+                            if clean {
                                 (val, read) = (v, true);
                                 i = j;
                             }
