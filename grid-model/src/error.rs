@@ -10,12 +10,13 @@ pub enum GridError {
     #[error(transparent)]
     Parse(#[from] ParseError),
     /// A file could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: std::path::PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error: in the message, so not also the error's `source()`, which
+        /// would print it twice in a chain (`{:#}`).
+        error: std::io::Error,
     },
     /// The case is inconsistent (unknown bus reference, no buses, …).
     #[error("invalid case: {0}")]

@@ -259,9 +259,9 @@ pub fn classify(case: &Case, g: usize, fuel: Option<&str>) -> (UnitKind, bool) {
 /// Reads the `mpc.genfuel` cell array of a MATPOWER file (`None` for other formats or when
 /// the file has none).
 pub fn read_genfuel(path: &Path) -> Result<Option<Vec<String>>, GridError> {
-    let text = std::fs::read_to_string(path).map_err(|source| GridError::Io {
+    let text = std::fs::read_to_string(path).map_err(|error| GridError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     if crate::io::detect::detect_format(path, &text) != crate::io::detect::CaseFormat::Matpower {
         return Ok(None);

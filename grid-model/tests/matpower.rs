@@ -100,10 +100,14 @@ fn missing_table_and_bad_type_are_errors() {
 fn read_case_detects_formats() {
     let m = read_case(cases().join("matpower/case9.m")).unwrap();
     assert_eq!(m.buses.len(), 9);
-    match read_case(cases().join("matpower/nonexistent.m")) {
-        Err(GridError::Io { path, .. }) => assert!(path.ends_with("nonexistent.m")),
-        other => panic!("expected an I/O error, got {other:?}"),
-    }
+    let e = read_case(cases().join("matpower/nonexistent.m")).expect_err("a missing file");
+    let GridError::Io { path, error } = &e else {
+        panic!("expected an I/O error, got {e:?}");
+    };
+    assert!(path.ends_with("nonexistent.m"));
+    // The reason is in the message once: not also a source that a chain would repeat.
+    assert_eq!(e.to_string(), format!("{}: {error}", path.display()));
+    assert!(std::error::Error::source(&e).is_none());
 }
 
 #[test]

@@ -43,12 +43,13 @@ pub enum SweepError {
     #[error("{0}")]
     Args(String),
     /// Reading or writing a results file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// The underlying error: in the message, so not also the error's `source()`, which
+        /// would print it twice in a chain (`{:#}`).
+        error: std::io::Error,
     },
     /// A results file holds a line that is not a record.
     #[error("{path}:{line}: not a sweep record: {message}")]
@@ -69,9 +70,9 @@ pub enum SweepError {
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> SweepError + '_ {
-    move |source| SweepError::Io {
+    move |error| SweepError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     }
 }
 

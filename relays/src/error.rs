@@ -22,12 +22,13 @@ pub enum RelayError {
     #[error("line limits: {0}")]
     Limits(String),
     /// Reading or writing a file failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {error}")]
     Io {
         /// The file.
         path: String,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error: in the message, so not also the error's `source()`, which
+        /// would print it twice in a chain (`{:#}`).
+        error: std::io::Error,
     },
     /// The network data are unusable.
     #[error(transparent)]

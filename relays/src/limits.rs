@@ -177,18 +177,18 @@ impl LineLimits {
 
     /// Reads a limits file.
     pub fn read(path: &Path) -> Result<Self, RelayError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RelayError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| RelayError::Io {
             path: path.display().to_string(),
-            source,
+            error,
         })?;
         Self::from_json(&text)
     }
 
     /// Writes the limits as JSON.
     pub fn write(&self, path: &Path) -> Result<(), RelayError> {
-        std::fs::write(path, self.to_json()).map_err(|source| RelayError::Io {
+        std::fs::write(path, self.to_json()).map_err(|error| RelayError::Io {
             path: path.display().to_string(),
-            source,
+            error,
         })
     }
 

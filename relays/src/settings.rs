@@ -231,9 +231,9 @@ impl Settings {
 
     /// Reads and validates a settings file.
     pub fn read(path: &Path) -> Result<Self, RelayError> {
-        let text = std::fs::read_to_string(path).map_err(|source| RelayError::Io {
+        let text = std::fs::read_to_string(path).map_err(|error| RelayError::Io {
             path: path.display().to_string(),
-            source,
+            error,
         })?;
         Self::from_toml(&text)
     }

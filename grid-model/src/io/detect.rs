@@ -31,9 +31,9 @@ pub fn detect_format(path: &Path, text: &str) -> CaseFormat {
 /// Reads a MATPOWER or PSS/E RAW case, choosing the parser with [`detect_format`].
 pub fn read_case(path: impl AsRef<Path>) -> Result<Case, GridError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| GridError::Io {
+    let text = std::fs::read_to_string(path).map_err(|error| GridError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     let mut case = match detect_format(path, &text) {
         CaseFormat::Matpower => super::matpower::parse_matpower(&text, path)?,
