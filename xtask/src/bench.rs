@@ -110,7 +110,7 @@ fn render(rows: &[Row], args: &BenchArgs, machine: &str) -> String {
     for r in rows {
         let wall: Vec<f64> = r.runs.iter().map(|s| s.wall).collect();
         let proc_: Vec<f64> = r.runs.iter().map(|s| s.process).collect();
-        let min = wall.iter().copied().fold(f64::INFINITY, f64::min);
+        let min = runner::minimum(&wall);
         let last = r.runs.last().cloned().unwrap_or_default();
         let per_step = last.newton as f64 / last.steps.max(1) as f64;
         let outcome = if last.outcome == "completed" {

@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 
-use crate::runner::{self, median};
+use crate::runner::{self, median, minimum};
 
 /// Options of `cargo xtask bench-output`.
 #[derive(Debug, clap::Args)]
@@ -113,7 +113,7 @@ fn measure(
     let load1 = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     let stat = |t: &[Timing], f: fn(&Timing) -> f64| {
         let v: Vec<f64> = t.iter().map(f).collect();
-        (median(&v), v.iter().copied().fold(f64::INFINITY, f64::min))
+        (median(&v), minimum(&v))
     };
     let (bw, _) = stat(&res[0], |t| t.wall);
     let (bc, _) = stat(&res[0], |t| t.cpu);
@@ -324,7 +324,7 @@ pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
             runs.max(1),
             runner::machine(),
             median(&w) * 1e3,
-            w.iter().copied().fold(f64::INFINITY, f64::min) * 1e3,
+            minimum(&w) * 1e3,
             median(&c) * 1e3
         );
         match pypower(runs.max(1)) {
@@ -333,7 +333,7 @@ pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
                     doc,
                     "; PYPOWER `runpf` alone (parsed case, same run): median {:.1} ms (min {:.1}) — {:.1}× our whole process (medians).",
                     median(&p) * 1e3,
-                    p.iter().copied().fold(f64::INFINITY, f64::min) * 1e3,
+                    minimum(&p) * 1e3,
                     median(&p) / median(&w)
                 );
             }
@@ -347,15 +347,14 @@ pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
         }
         match paired(&exe, &base, runs.max(1)) {
             Ok((w, p)) => {
-                let min = |x: &[f64]| x.iter().copied().fold(f64::INFINITY, f64::min) * 1e3;
                 let _ = writeln!(
                     doc,
                     "\nThe same, paired ({} rounds of one `pf` process then one PYPOWER `runpf`): ours median {:.1} ms (min {:.1}), PYPOWER median {:.1} ms (min {:.1}) — {:.1}× (medians).",
                     w.len(),
                     median(&w) * 1e3,
-                    min(&w),
+                    minimum(&w) * 1e3,
                     median(&p) * 1e3,
-                    min(&p),
+                    minimum(&p) * 1e3,
                     median(&p) / median(&w)
                 );
             }

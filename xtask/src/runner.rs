@@ -186,6 +186,11 @@ pub fn median(v: &[f64]) -> f64 {
     }
 }
 
+/// Smallest value of a sample (+∞ when empty).
+pub fn minimum(v: &[f64]) -> f64 {
+    v.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
 /// One line describing the machine: CPU model, cores, load average.
 pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")

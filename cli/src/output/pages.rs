@@ -51,9 +51,19 @@ pub(super) struct PackedPage {
 impl Chunk {
     /// Appends the page `packer` holds; returns the page's size in the file.
     fn add_page(&mut self, packer: &Packer, page: PackedPage) -> usize {
-        self.out.extend_from_slice(&packer.page.inner()[..page.len]);
-        self.uncompressed += page.uncompressed;
-        page.len
+        self.add_bytes(&packer.page.inner()[..page.len], page.uncompressed)
+    }
+
+    /// Appends the pages of `other` (packed on another thread); returns their size in the
+    /// file.
+    fn take_pages(&mut self, other: Chunk) -> usize {
+        self.add_bytes(&other.out, other.uncompressed)
+    }
+
+    fn add_bytes(&mut self, pages: &[u8], uncompressed: i64) -> usize {
+        self.out.extend_from_slice(pages);
+        self.uncompressed += uncompressed;
+        pages.len()
     }
 
     /// Appends the chunk, `rows` values of column `descr`, to the row group, and empties it.
@@ -483,10 +493,8 @@ impl<W: Write + Send> PageStream<W> {
         let pages = theirs
             .recv()
             .unwrap_or_else(|_| Err(io::Error::other("the Parquet packing thread stopped")))?;
-        for (chunk, page) in self.chunks[w / 2..].iter_mut().zip(pages) {
-            chunk.out.extend_from_slice(&page.out);
-            chunk.uncompressed += page.uncompressed;
-            self.held += page.out.len();
+        for (chunk, theirs) in self.chunks[w / 2..].iter_mut().zip(pages) {
+            self.held += chunk.take_pages(theirs);
         }
         self.cur = Arc::try_unwrap(rows).unwrap_or_default();
         self.close_page()
