@@ -228,6 +228,20 @@ fn paired(exe: &Path, base: &[&str], runs: usize) -> anyhow::Result<(Vec<f64>, V
     Ok((ours, theirs))
 }
 
+/// "median M ms (min m)" of a sample in seconds.
+fn median_min(v: &[f64]) -> String {
+    format!(
+        "median {:.1} ms (min {:.1})",
+        median(v) * 1e3,
+        minimum(v) * 1e3
+    )
+}
+
+/// The first line of an error and its causes, for a line of the report.
+fn first_line(e: &anyhow::Error) -> String {
+    format!("{e:#}").lines().next().unwrap_or("").to_string()
+}
+
 /// Runs the measurements; returns whether every run succeeded.
 pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
     let exe = runner::build_gridswitch()?;
@@ -327,45 +341,25 @@ pub fn run(args: &BenchOutputArgs) -> anyhow::Result<bool> {
             minimum(&w) * 1e3,
             median(&c) * 1e3
         );
-        match pypower(runs.max(1)) {
-            Ok(p) => {
-                let _ = writeln!(
-                    doc,
-                    "; PYPOWER `runpf` alone (parsed case, same run): median {:.1} ms (min {:.1}) — {:.1}× our whole process (medians).",
-                    median(&p) * 1e3,
-                    minimum(&p) * 1e3,
-                    median(&p) / median(&w)
-                );
-            }
-            Err(e) => {
-                let _ = writeln!(
-                    doc,
-                    "; PYPOWER not run: {}",
-                    format!("{e:#}").lines().next().unwrap_or("")
-                );
-            }
-        }
-        match paired(&exe, &base, runs.max(1)) {
-            Ok((w, p)) => {
-                let _ = writeln!(
-                    doc,
-                    "\nThe same, paired ({} rounds of one `pf` process then one PYPOWER `runpf`): ours median {:.1} ms (min {:.1}), PYPOWER median {:.1} ms (min {:.1}) — {:.1}× (medians).",
-                    w.len(),
-                    median(&w) * 1e3,
-                    minimum(&w) * 1e3,
-                    median(&p) * 1e3,
-                    minimum(&p) * 1e3,
-                    median(&p) / median(&w)
-                );
-            }
-            Err(e) => {
-                let _ = writeln!(
-                    doc,
-                    "\nPaired PYPOWER not run: {}",
-                    format!("{e:#}").lines().next().unwrap_or("")
-                );
-            }
-        }
+        let alone = match pypower(runs.max(1)) {
+            Ok(p) => format!(
+                "; PYPOWER `runpf` alone (parsed case, same run): {} — {:.1}× our whole process (medians).",
+                median_min(&p),
+                median(&p) / median(&w)
+            ),
+            Err(e) => format!("; PYPOWER not run: {}", first_line(&e)),
+        };
+        let in_turn = match paired(&exe, &base, runs.max(1)) {
+            Ok((w, p)) => format!(
+                "The same, paired ({} rounds of one `pf` process then one PYPOWER `runpf`): ours {}, PYPOWER {} — {:.1}× (medians).",
+                w.len(),
+                median_min(&w),
+                median_min(&p),
+                median(&p) / median(&w)
+            ),
+            Err(e) => format!("Paired PYPOWER not run: {}", first_line(&e)),
+        };
+        let _ = writeln!(doc, "{alone}\n\n{in_turn}");
     }
     std::fs::remove_dir_all(&scratch).ok();
     print!("{doc}");
