@@ -95,29 +95,32 @@ fn short_prefix(b: &[u8]) -> Option<Option<(f64, usize)>> {
     if n_int == 8 {
         return None;
     }
-    let int = if n_int > 0 { digits_value(d, n_int) } else { 0 };
+    // Integers and decimals alternate in a table: the point, the digit counts and the
+    // sign are taken by arithmetic, not branches (`max(1)`: `digits_value` needs a
+    // digit; its value is then multiplied by whether there was one).
+    let int = digits_value(d, n_int.max(1)) * u64::from(n_int > 0);
     let mut end = i + n_int;
-    let (mut mant, mut n_frac) = (int, 0);
-    if b[end] == b'.' {
-        let (n, d) = digit_run(word(b, end + 1));
-        if n == 8 {
-            return None;
-        }
-        if n > 0 {
-            mant = int * POW10_INT[n] + digits_value(d, n);
-        }
-        (n_frac, end) = (n, end + 1 + n);
+    let point = usize::from(b[end] == b'.');
+    let (n, d) = digit_run(word(b, end + 1));
+    let n_frac = n * point;
+    if n_frac == 8 {
+        return None;
     }
+    let frac = digits_value(d, n_frac.max(1)) * u64::from(n_frac > 0);
+    let mant = int * POW10_INT[n_frac] + frac;
+    end += point * (1 + n_frac);
     if matches!(b[end], b'e' | b'E') {
         return None;
     }
     if n_int + n_frac == 0 {
         return Some(None);
     }
-    // At most 14 digits: exact in f64, as is the power of ten.
-    let m = mant as f64;
-    let v = if n_frac == 0 { m } else { m / POW10[n_frac] };
-    Some(Some((if neg { -v } else { v }, end)))
+    // At most 14 digits: exact in f64, as is the power of ten (a division by 1 is exact).
+    let v = mant as f64 / POW10[n_frac];
+    Some(Some((
+        f64::from_bits(v.to_bits() | u64::from(neg) << 63),
+        end,
+    )))
 }
 
 /// 10ⁿ for the digit counts of [`short_prefix`].

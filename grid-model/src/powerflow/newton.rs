@@ -154,6 +154,16 @@ impl<'a> Net<'a> {
         }
     }
 
+    /// [`Net::mul_into`] as one loop over the values, whose columns are `col`: the same
+    /// sums in the same order, without a loop per column.
+    fn mul_by_entries(&self, col: &[u32], v: &[c64], out: &mut [c64]) {
+        out.iter_mut().for_each(|o| *o = c64::new(0.0, 0.0));
+        let ri = self.ybus.matrix().symbolic().row_idx();
+        for ((&i, &j), y) in ri.iter().zip(col).zip(self.val) {
+            out[i] += y * v[j as usize];
+        }
+    }
+
     fn mul(&self, v: &[c64]) -> Vec<c64> {
         let mut out = vec![c64::new(0.0, 0.0); v.len()];
         self.mul_into(v, &mut out);
@@ -353,8 +363,9 @@ struct NewtonSolver {
     th: Vec<usize>,
     vv: Vec<usize>,
     /// Per Ybus value position: positions (Pθ, Qθ, PV, QV) of the Jacobian's values on
-    /// the LU pattern (`SLOT_NONE` for none).
+    /// the LU pattern (the LU's spare value past the pattern's for none), and its column.
     map: Vec<[u32; 4]>,
+    col: Vec<u32>,
     /// The LU pattern's positions that no Jacobian value takes (fill), zeroed before the
     /// Jacobian is stamped into the factor's own values.
     fill: Vec<u32>,
@@ -364,8 +375,10 @@ struct NewtonSolver {
     use_pivoting: bool,
     supernodal: bool,
     f: Vec<f64>,
+    /// Bus voltages, currents and voltage directions (V/|V|) of the last mismatch.
     v: Vec<c64>,
     i: Vec<c64>,
+    e: Vec<c64>,
 }
 
 /// No Jacobian value (a `map` entry).
@@ -477,6 +490,7 @@ impl Clone for NewtonSolver {
             th: self.th.clone(),
             vv: self.vv.clone(),
             map: self.map.clone(),
+            col: self.col.clone(),
             fill: self.fill.clone(),
             lu: self.lu.clone(),
             pivoting: None,
@@ -485,6 +499,7 @@ impl Clone for NewtonSolver {
             f: self.f.clone(),
             v: self.v.clone(),
             i: self.i.clone(),
+            e: self.e.clone(),
         }
     }
 }
@@ -528,10 +543,20 @@ impl NewtonSolver {
             slot_by_search(&lu, ycp, yri, &th, &vv, &mut map);
         }
         let fill = fill_slots(lu.nnz(), &map);
+        let spare = lu.nnz() as u32;
+        for slot in map.iter_mut().flatten().filter(|s| **s == SLOT_NONE) {
+            *slot = spare;
+        }
+        let mut col = vec![0u32; yri.len()];
+        for j in 0..n {
+            // In range: fewer buses than LU entries, which fit u32.
+            col[ycp[j]..ycp[j + 1]].fill(j as u32);
+        }
         Ok(NewtonSolver {
             th,
             vv,
             map,
+            col,
             fill,
             lu,
             pivoting: None,
@@ -540,6 +565,7 @@ impl NewtonSolver {
             f: vec![0.0; nvar],
             v: vec![c64::new(0.0, 0.0); n],
             i: vec![c64::new(0.0, 0.0); n],
+            e: vec![c64::new(0.0, 0.0); n],
         })
     }
 
@@ -550,15 +576,20 @@ impl NewtonSolver {
         let stamp = Stamp {
             th: &self.th,
             map: &self.map,
+            col: &self.col,
             v: &self.v,
             i: &self.i,
+            e: &self.e,
         };
-        if !self.use_pivoting {
-            let jv = self.lu.values_mut();
+        let stamp_lu = |lu: &mut StaticLu| {
+            let jv = lu.values_mut();
             for &p in &self.fill {
                 jv[p as usize] = 0.0;
             }
             stamp.write(net, data, vm, jv);
+        };
+        if !self.use_pivoting {
+            stamp_lu(&mut self.lu);
             if self.lu.factor_in_place().is_ok() {
                 self.lu.solve(&mut self.f);
                 return Ok(());
@@ -571,8 +602,11 @@ impl NewtonSolver {
                 .pivoting
                 .insert(PivotingLu::new(&self.lu, self.supernodal)?),
         };
-        // Its values are zero at the fill from the start and never factored over.
-        stamp.write(net, data, vm, lu.values_mut());
+        // The static LU's values (spoilt if it was factored) carry the spare value.
+        stamp_lu(&mut self.lu);
+        let jv = lu.values_mut();
+        let n = jv.len();
+        jv.copy_from_slice(&self.lu.values_mut()[..n]);
         lu.solve(&mut self.f)
     }
 
@@ -587,8 +621,13 @@ impl NewtonSolver {
     ) -> (f64, usize) {
         for (b, v) in self.v.iter_mut().enumerate() {
             *v = c64::from_polar(vm[b], va[b]);
+            self.e[b] = if vm[b] != 0.0 {
+                *v / vm[b]
+            } else {
+                c64::new(1.0, 0.0)
+            };
         }
-        net.mul_into(&self.v, &mut self.i);
+        net.mul_by_entries(&self.col, &self.v, &mut self.i);
         let (mut worst, mut at) = (0.0f64, 0);
         for b in 0..self.v.len() {
             if self.th[b] == NONE {
@@ -660,68 +699,49 @@ impl NewtonSolver {
     }
 }
 
-/// What the Jacobian is stamped from: the unknowns, the value positions, and the bus
-/// voltages and currents of the last mismatch.
+/// What the Jacobian is stamped from: the unknowns, the value positions and columns, and
+/// the bus voltages, currents and voltage directions of the last mismatch.
 #[derive(Clone, Copy)]
 struct Stamp<'a> {
     th: &'a [usize],
     map: &'a [[u32; 4]],
+    col: &'a [u32],
     v: &'a [c64],
     i: &'a [c64],
+    e: &'a [c64],
 }
 
 impl Stamp<'_> {
-    /// Writes the Jacobian's values into `jv` (the LU pattern's values; the fill is left
-    /// as it is).
+    /// Writes the Jacobian's values into `jv` (the LU pattern's values and its spare; the
+    /// fill is left as it is). One pass over the Ybus values without a branch (a value that
+    /// belongs nowhere goes to the spare), then the diagonal terms.
     fn write(self, net: Net, data: &BusData, vm: &[f64], jv: &mut [f64]) {
-        let (ysym, yval) = (net.ybus.matrix().symbolic(), net.val);
-        let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
+        let yval = net.val;
+        let yri = net.ybus.matrix().symbolic().row_idx();
         let jj = c64::new(0.0, 1.0);
-        for j in 0..self.v.len() {
-            if self.th[j] == NONE {
-                continue;
-            }
-            let vj = self.v[j];
-            let ej = if vm[j] != 0.0 {
-                vj / vm[j]
-            } else {
-                c64::new(1.0, 0.0)
-            };
-            for p in ycp[j]..ycp[j + 1] {
-                let [pt, qt, pv, qv] = self.map[p];
-                let i = yri[p];
-                let vi = self.v[i];
-                let ds_dth = -jj * vi * (yval[p] * vj).conj();
-                let ds_dvm = vi * (yval[p] * ej).conj();
-                if pt != SLOT_NONE {
-                    jv[pt as usize] = ds_dth.re;
-                }
-                if qt != SLOT_NONE {
-                    jv[qt as usize] = ds_dth.im;
-                }
-                if pv != SLOT_NONE {
-                    jv[pv as usize] = ds_dvm.re;
-                }
-                if qv != SLOT_NONE {
-                    jv[qv as usize] = ds_dvm.im;
-                }
-            }
-            // Diagonal terms: current injection and voltage-dependent load.
-            let p = net.ybus.diag_slot(j);
+        for p in 0..yval.len() {
             let [pt, qt, pv, qv] = self.map[p];
+            let (i, j) = (yri[p], self.col[p] as usize);
+            let vi = self.v[i];
+            let ds_dth = -jj * vi * (yval[p] * self.v[j]).conj();
+            let ds_dvm = vi * (yval[p] * self.e[j]).conj();
+            jv[pt as usize] = ds_dth.re;
+            jv[qt as usize] = ds_dth.im;
+            jv[pv as usize] = ds_dvm.re;
+            jv[qv as usize] = ds_dvm.im;
+        }
+        // Diagonal terms: current injection and voltage-dependent load.
+        for j in (0..self.v.len()).filter(|&j| self.th[j] != NONE) {
+            let [pt, qt, pv, qv] = self.map[net.ybus.diag_slot(j)];
             let (vi, ii) = (self.v[j], self.i[j]);
             let d_th = jj * vi * ii.conj();
             let d = &data.sd[j];
-            let d_vm =
-                ii.conj() * ej + c64::new(d[2] + 2.0 * d[4] * vm[j], d[3] + 2.0 * d[5] * vm[j]);
+            let d_vm = ii.conj() * self.e[j]
+                + c64::new(d[2] + 2.0 * d[4] * vm[j], d[3] + 2.0 * d[5] * vm[j]);
             jv[pt as usize] += d_th.re;
-            if qt != SLOT_NONE {
-                jv[qt as usize] += d_th.im;
-            }
-            if pv != SLOT_NONE {
-                jv[pv as usize] += d_vm.re;
-                jv[qv as usize] += d_vm.im;
-            }
+            jv[qt as usize] += d_th.im;
+            jv[pv as usize] += d_vm.re;
+            jv[qv as usize] += d_vm.im;
         }
     }
 }
@@ -743,19 +763,49 @@ fn jacobian_lu(
         block[b] = size.len();
         size.push(if vv[b] == NONE { 1u8 } else { 2 });
     }
-    let mut row_ptr = Vec::with_capacity(size.len() + 1);
-    row_ptr.push(0);
-    let mut col_idx = Vec::with_capacity(yri.len());
-    for &i in order.iter().filter(|&&b| th[b] != NONE) {
-        col_idx.extend(
-            yri[ycp[i]..ycp[i + 1]]
-                .iter()
-                .map(|&j| block[j])
-                .filter(|&k| k != NONE),
-        );
-        row_ptr.push(col_idx.len());
+    let (low_ptr, low_idx) = lower_blocks(size.len(), &block, ycp, yri);
+    StaticLu::of_blocks(&size, &low_ptr, &low_idx)
+}
+
+/// The lower block pattern of the Ybus pattern (`ycp`, `yri`; either triangle or both)
+/// on the buses with a `block`: for each block row, the lower blocks coupled to it (CSR;
+/// an entry given in both triangles appears twice). The diagonal is counted and written
+/// without a branch, to a spare entry past the end, which is then dropped.
+fn lower_blocks(
+    nb: usize,
+    block: &[usize],
+    ycp: &[usize],
+    yri: &[usize],
+) -> (Vec<usize>, Vec<usize>) {
+    let n = block.len();
+    let mut ptr = vec![0usize; nb + 1];
+    for j in (0..n).filter(|&j| block[j] != NONE) {
+        for &i in &yri[ycp[j]..ycp[j + 1]] {
+            let (bi, bj) = (block[i], block[j]);
+            if bi != NONE {
+                ptr[bi.max(bj) + 1] += usize::from(bi != bj);
+            }
+        }
     }
-    StaticLu::of_blocks(&size, &row_ptr, &col_idx)
+    for k in 0..nb {
+        ptr[k + 1] += ptr[k];
+    }
+    let spare = ptr[nb];
+    let mut next = ptr.clone();
+    let mut idx = vec![0usize; spare + 1];
+    for j in (0..n).filter(|&j| block[j] != NONE) {
+        for &i in &yri[ycp[j]..ycp[j + 1]] {
+            let (bi, bj) = (block[i], block[j]);
+            if bi != NONE {
+                let hi = bi.max(bj);
+                let at = if bi != bj { next[hi] } else { spare };
+                idx[at] = bi.min(bj);
+                next[hi] += usize::from(bi != bj);
+            }
+        }
+    }
+    idx.truncate(spare);
+    (ptr, idx)
 }
 
 /// Jacobian value positions (Pθ, Qθ, PV, QV) of every Ybus position, one LU row at a
@@ -784,26 +834,36 @@ fn scatter_slots(
         }
     }
     let (rp, ci) = lu.pattern();
-    let mut at = vec![SLOT_NONE; rp.len() - 1];
-    for i in 0..n {
-        // k = 0: the P row of bus i (Pθ, PV); k = 1: its Q row (Qθ, QV).
-        for (k, r) in [(0, th[i]), (1, vv[i])] {
-            if r == NONE {
-                continue;
-            }
-            for pos in rp[r]..rp[r + 1] {
-                // In range: the pattern has fewer than 2³² entries (`slot_by_search`).
-                at[ci[pos] as usize] = pos as u32;
-            }
-            for q in ycp[i]..ycp[i + 1] {
-                let j = yri[q];
-                let slot = |c: usize| if c == NONE { SLOT_NONE } else { at[c] };
-                map[tpos[q]][k] = slot(th[j]);
-                map[tpos[q]][k + 2] = slot(vv[j]);
-            }
-            for pos in rp[r]..rp[r + 1] {
-                at[ci[pos] as usize] = SLOT_NONE;
-            }
+    // at[c]: the offset of column c in the rows of bus i (its P and Q rows share their
+    // columns). Left stale for the next bus: every column read is in its rows.
+    let mut at = vec![0u32; rp.len() - 1];
+    for i in (0..n).filter(|&i| th[i] != NONE) {
+        let r = th[i];
+        for (o, &c) in ci[rp[r]..rp[r + 1]].iter().enumerate() {
+            // In range: the pattern has fewer than 2³² entries (`NewtonSolver::new`).
+            at[c as usize] = o as u32;
+        }
+        let p_row = rp[r] as u32;
+        let q_row = if vv[i] == NONE {
+            SLOT_NONE
+        } else {
+            rp[vv[i]] as u32
+        };
+        for q in ycp[i]..ycp[i + 1] {
+            let j = yri[q];
+            let slot = |row: u32, c: usize| {
+                if row == SLOT_NONE || c == NONE {
+                    SLOT_NONE
+                } else {
+                    row + at[c]
+                }
+            };
+            map[tpos[q]] = [
+                slot(p_row, th[j]),
+                slot(q_row, th[j]),
+                slot(p_row, vv[j]),
+                slot(q_row, vv[j]),
+            ];
         }
     }
     true
@@ -811,14 +871,19 @@ fn scatter_slots(
 
 /// The LU pattern's positions (of `nnz`) that no Jacobian value in `map` takes.
 fn fill_slots(nnz: usize, map: &[[u32; 4]]) -> Vec<u32> {
-    let mut taken = vec![false; nnz];
-    let mut n_taken = 0;
-    for &p in map.iter().flatten().filter(|&&p| p != SLOT_NONE) {
-        taken[p as usize] = true;
-        n_taken += 1;
+    // Without a branch per entry: `SLOT_NONE` marks a spare flag past the end, and every
+    // position is written to `fill`, which moves on only past a position not taken.
+    let mut taken = vec![false; nnz + 1];
+    for &p in map.iter().flatten() {
+        taken[(p as usize).min(nnz)] = true;
     }
-    let mut fill = Vec::with_capacity(nnz - n_taken);
-    fill.extend((0..nnz as u32).filter(|&p| !taken[p as usize]));
+    let mut fill = vec![0u32; nnz];
+    let mut len = 0;
+    for (p, &t) in taken[..nnz].iter().enumerate() {
+        fill[len.min(nnz - 1)] = p as u32;
+        len += usize::from(!t);
+    }
+    fill.truncate(len);
     fill
 }
 
@@ -1028,6 +1093,13 @@ mod tests {
         let mut searched = vec![[SLOT_NONE; 4]; yri.len()];
         slot_by_search(&solver.lu, ycp, yri, &solver.th, &solver.vv, &mut searched);
         assert_eq!(scattered, searched);
+        // The solver keeps them, with the LU's spare value for none.
+        let spare = solver.lu.nnz() as u32;
+        let kept: Vec<[u32; 4]> = searched
+            .iter()
+            .map(|m| m.map(|p| if p == SLOT_NONE { spare } else { p }))
+            .collect();
+        assert_eq!(solver.map, kept);
         // The Jacobian's positions and the fill share out the pattern.
         let mut owner = vec![0u8; solver.lu.nnz()];
         for &p in searched.iter().flatten().filter(|&&p| p != SLOT_NONE) {

@@ -39,85 +39,90 @@ impl StaticLu {
     /// not fit the 32-bit column indices.
     #[cfg(test)]
     pub(super) fn new(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> Option<Self> {
-        Self::of_blocks(&vec![1; n], row_ptr, col_idx)
+        let (low_ptr, low_idx) = lower_adjacency(n, row_ptr, col_idx);
+        let mut lu = Self::of_blocks(&vec![1; n], &low_ptr, &low_idx)?;
+        lu.twin = twin_rows(&lu.row_ptr, &lu.col_idx);
+        Some(lu)
     }
 
     /// Symbolic factorisation of a matrix of dense blocks: block `b` (in elimination
-    /// order) holds `size[b]` consecutive unknowns, and the blocks are coupled as in the
-    /// CSR pattern given (any order, duplicates allowed; symmetrised, diagonal added).
-    /// The fill is found on the block graph and expanded to the unknowns: the pattern
-    /// [`StaticLu::new`] finds on the expanded matrix, for less work. `None` when the
-    /// unknowns do not fit the 32-bit column indices.
-    pub(super) fn of_blocks(size: &[u8], row_ptr: &[usize], col_idx: &[usize]) -> Option<Self> {
+    /// order) holds `size[b]` (1 or 2) consecutive unknowns, and the blocks are coupled
+    /// as the lower block pattern says (CSR: for each block row k, the blocks j < k it is
+    /// coupled to, in any order, duplicates allowed; the upper part is its transpose and
+    /// the diagonal is added). The fill is found on the block graph and expanded to the
+    /// unknowns: the pattern [`StaticLu::new`] finds on the expanded matrix, for less
+    /// work. The rows of a block share their columns. `None` for a block of another size,
+    /// or when the unknowns do not fit the 32-bit column indices.
+    pub(super) fn of_blocks(size: &[u8], low_ptr: &[usize], low_idx: &[usize]) -> Option<Self> {
         let nb = size.len();
+        if size.iter().any(|&s| !(1..=2).contains(&s)) {
+            return None;
+        }
         let mut first = Vec::with_capacity(nb + 1);
         first.push(0usize);
         for &s in size {
             first.push(first[first.len() - 1] + usize::from(s));
         }
         let n = first[nb];
-        u32::try_from(n).ok()?;
-        let (low_ptr, low_idx) = lower_adjacency(nb, row_ptr, col_idx);
-        let parent = etree(nb, &low_ptr, &low_idx);
-        let (l_ptr, l_idx) = row_patterns(nb, &low_ptr, &low_idx, &parent);
-        // Unknowns of L's and U's blocks in each block row.
-        let (mut l_vars, mut u_vars) = (vec![0usize; nb], vec![0usize; nb]);
-        for k in 0..nb {
-            for &j in &l_idx[l_ptr[k]..l_ptr[k + 1]] {
-                l_vars[k] += usize::from(size[j]);
-                u_vars[j] += usize::from(size[k]);
-            }
-        }
-        let mut rp = vec![0usize; n + 1];
+        u32::try_from(n + 1).ok()?;
+        let (l_ptr, l_idx) = row_patterns(nb, low_ptr, low_idx);
+        let (u_ptr, u_idx) = transpose(nb, &l_ptr, &l_idx);
+        // Each block row's columns once (L's blocks, its own, U's: sorted), copied to its
+        // second row. Two columns are written per block and the cursor moves by its size:
+        // one spare entry at the end takes a last block's second write.
+        let mut rp = Vec::with_capacity(n + 1);
+        rp.push(0usize);
+        let mut diag = Vec::with_capacity(n);
+        let mut ci = vec![0u32; expanded_len(size, &l_ptr, &l_idx) + 1];
+        let put = |ci: &mut [u32], p: &mut usize, j: usize| {
+            // In range: n + 1 fits u32 (checked above).
+            ci[*p] = first[j] as u32;
+            ci[*p + 1] = first[j] as u32 + 1;
+            *p += usize::from(size[j]);
+        };
         for b in 0..nb {
-            for r in first[b]..first[b + 1] {
-                rp[r + 1] = rp[r] + l_vars[b] + usize::from(size[b]) + u_vars[b];
+            let start = rp[rp.len() - 1];
+            let mut p = start;
+            for &j in &l_idx[l_ptr[b]..l_ptr[b + 1]] {
+                put(&mut ci, &mut p, j);
+            }
+            let n_low = p - start;
+            put(&mut ci, &mut p, b);
+            for &j in &u_idx[u_ptr[b]..u_ptr[b + 1]] {
+                put(&mut ci, &mut p, j);
+            }
+            let len = p - start;
+            diag.push(start + n_low);
+            rp.push(p);
+            if size[b] == 2 {
+                ci.copy_within(start..p, p);
+                diag.push(p + n_low + 1);
+                rp.push(p + len);
             }
         }
-        let mut ci = vec![0u32; rp[n]];
-        let mut diag = vec![0usize; n];
-        // L's blocks and the row's own block; U's blocks follow.
-        let mut u_next = vec![0usize; n];
-        for b in 0..nb {
-            for r in first[b]..first[b + 1] {
-                let mut p = rp[r];
-                for &j in &l_idx[l_ptr[b]..l_ptr[b + 1]] {
-                    for v in first[j]..first[j + 1] {
-                        ci[p] = v as u32;
-                        p += 1;
-                    }
-                }
-                diag[r] = p + (r - first[b]);
-                for v in first[b]..first[b + 1] {
-                    ci[p] = v as u32;
-                    p += 1;
-                }
-                u_next[r] = p;
-            }
+        ci.truncate(rp[n]);
+        let mut twin = vec![false; n];
+        for b in (0..nb).filter(|&b| size[b] == 2) {
+            twin[first[b]] = true;
         }
-        // U(j, k) for each L(k, j): block rows k ascending keep each U row sorted.
-        for k in 0..nb {
-            for &j in &l_idx[l_ptr[k]..l_ptr[k + 1]] {
-                for r in first[j]..first[j + 1] {
-                    for v in first[k]..first[k + 1] {
-                        ci[u_next[r]] = v as u32;
-                        u_next[r] += 1;
-                    }
-                }
-            }
-        }
-        Some(Self::with_pattern(rp, ci, diag))
+        Some(Self::with_pattern(rp, ci, diag, twin))
     }
 
-    /// The factors on a pattern, with sorted columns and the diagonal at `diag`.
-    fn with_pattern(row_ptr: Vec<usize>, col_idx: Vec<u32>, diag: Vec<usize>) -> Self {
+    /// The factors on a pattern, with sorted columns, the diagonal at `diag` and the
+    /// `twin` rows marked.
+    fn with_pattern(
+        row_ptr: Vec<usize>,
+        col_idx: Vec<u32>,
+        diag: Vec<usize>,
+        twin: Vec<bool>,
+    ) -> Self {
         let (n, nnz) = (diag.len(), col_idx.len());
         StaticLu {
-            twin: twin_rows(&row_ptr, &col_idx),
+            twin,
             row_ptr,
             col_idx,
             diag,
-            val: vec![0.0; nnz],
+            val: vec![0.0; nnz + 1],
             inv_pivot: vec![0.0; n],
             pos: vec![0; n],
         }
@@ -144,12 +149,13 @@ impl StaticLu {
     /// Errors with the row of a rejected pivot or multiplier.
     #[cfg(test)]
     pub(super) fn factor(&mut self, a: &[f64]) -> Result<(), usize> {
-        self.val.copy_from_slice(a);
+        self.val[..a.len()].copy_from_slice(a);
         self.factor_in_place()
     }
 
     /// The values on this pattern: the matrix's before [`StaticLu::factor_in_place`]
-    /// (zero at fill positions), L's and U's after.
+    /// (zero at fill positions), L's and U's after; then one spare value, for writes that
+    /// belong nowhere (never read).
     pub(super) fn values_mut(&mut self) -> &mut [f64] {
         &mut self.val
     }
@@ -245,12 +251,31 @@ impl StaticLu {
             // SAFETY: c < n = b.len().
             unsafe { *b.get_unchecked(c as usize) }
         };
-        for i in 0..n {
-            let mut s = b[i];
-            for (&v, &c) in val[rp[i]..dg[i]].iter().zip(&ci[rp[i]..dg[i]]) {
-                s -= v * at(b, c);
+        // Twin rows share their lower columns but the last of the second row's (column
+        // i): one pass for both, each sum in the order of its own row.
+        let mut i = 0;
+        while i < n {
+            let (a, nl) = (rp[i], dg[i] - rp[i]);
+            let cols = &ci[a..a + nl];
+            if self.twin[i] {
+                let (r0, r1) = (&val[a..a + nl], &val[rp[i + 1]..rp[i + 1] + nl]);
+                let (mut s0, mut s1) = (b[i], b[i + 1]);
+                for ((&c, &v0), &v1) in cols.iter().zip(r0).zip(r1) {
+                    let x = at(b, c);
+                    s0 -= v0 * x;
+                    s1 -= v1 * x;
+                }
+                b[i] = s0;
+                b[i + 1] = s1 - val[rp[i + 1] + nl] * s0;
+                i += 2;
+            } else {
+                let mut s = b[i];
+                for (&v, &c) in val[a..a + nl].iter().zip(cols) {
+                    s -= v * at(b, c);
+                }
+                b[i] = s;
+                i += 1;
             }
-            b[i] = s;
         }
         for i in (0..n).rev() {
             let mut s = b[i];
@@ -400,6 +425,7 @@ impl Elim<'_> {
 
 /// For each row, whether it starts a pair of consecutive rows with the same columns
 /// (pairs do not overlap: a row is in at most one).
+#[cfg(test)]
 fn twin_rows(rp: &[usize], ci: &[u32]) -> Vec<bool> {
     let n = rp.len() - 1;
     let mut twin = vec![false; n];
@@ -416,77 +442,87 @@ fn twin_rows(rp: &[usize], ci: &[u32]) -> Vec<bool> {
 }
 
 /// For each row k, the columns i < k of the symmetrised pattern (CSR, may repeat).
+#[cfg(test)]
 fn lower_adjacency(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let mut count = vec![0usize; n + 1];
-    let entries = || {
-        (0..n).flat_map(move |r| {
-            col_idx[row_ptr[r]..row_ptr[r + 1]]
-                .iter()
-                .filter(move |&&c| c != r)
-                .map(move |&c| (r.max(c), r.min(c)))
-        })
-    };
-    for (hi, _) in entries() {
-        count[hi + 1] += 1;
+    let mut low: Vec<Vec<usize>> = vec![Vec::new(); n];
+    for r in 0..n {
+        for &c in &col_idx[row_ptr[r]..row_ptr[r + 1]] {
+            if c != r {
+                low[r.max(c)].push(r.min(c));
+            }
+        }
     }
-    for k in 0..n {
-        count[k + 1] += count[k];
+    let mut ptr = vec![0];
+    for row in &low {
+        ptr.push(ptr[ptr.len() - 1] + row.len());
     }
-    let mut next = count.clone();
-    let mut idx = vec![0usize; count[n]];
-    for (hi, lo) in entries() {
-        idx[next[hi]] = lo;
-        next[hi] += 1;
+    (ptr, low.concat())
+}
+
+/// Entries of the expanded pattern of a block pattern with lower part (`l_ptr`, `l_idx`):
+/// each lower block (k, j) and its transpose hold size[k]·size[j] entries, and each
+/// diagonal block size[b]².
+fn expanded_len(size: &[u8], l_ptr: &[usize], l_idx: &[usize]) -> usize {
+    let mut len = 0;
+    for k in 0..size.len() {
+        let sk = usize::from(size[k]);
+        let low: usize = l_idx[l_ptr[k]..l_ptr[k + 1]]
+            .iter()
+            .map(|&j| usize::from(size[j]))
+            .sum();
+        len += sk * (2 * low + sk);
     }
-    (count, idx)
+    len
 }
 
 /// Row patterns of L (columns sorted): the reach of each row's lower entries in the
-/// elimination tree.
-fn row_patterns(
-    n: usize,
-    low_ptr: &[usize],
-    low_idx: &[usize],
-    parent: &[usize],
-) -> (Vec<usize>, Vec<usize>) {
-    let mut l_ptr = vec![0usize; n + 1];
+/// elimination tree, which is built as the rows are (the parent of a column is the first
+/// row whose reach finds it without one).
+fn row_patterns(n: usize, low_ptr: &[usize], low_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut l_ptr = Vec::with_capacity(n + 1);
+    l_ptr.push(0);
     let mut l_idx = Vec::with_capacity(2 * low_idx.len());
+    let mut parent = vec![NONE; n];
     let mut mark = vec![NONE; n];
     for k in 0..n {
         mark[k] = k;
         let start = l_idx.len();
         for &i0 in &low_idx[low_ptr[k]..low_ptr[k + 1]] {
             let mut i = i0;
-            while i != NONE && mark[i] != k {
+            while mark[i] != k {
                 mark[i] = k;
                 l_idx.push(i);
+                if parent[i] == NONE {
+                    parent[i] = k;
+                }
                 i = parent[i];
             }
         }
         l_idx[start..].sort_unstable();
-        l_ptr[k + 1] = l_idx.len();
+        l_ptr.push(l_idx.len());
     }
     (l_ptr, l_idx)
 }
 
-/// Elimination tree of the symmetric pattern (Liu's algorithm with path compression).
-fn etree(n: usize, low_ptr: &[usize], low_idx: &[usize]) -> Vec<usize> {
-    let mut parent = vec![NONE; n];
-    let mut ancestor = vec![NONE; n];
+/// The transposed pattern (CSR of the columns) of a lower CSR pattern: for each j, the
+/// rows k > j with an entry (k, j), ascending.
+fn transpose(n: usize, l_ptr: &[usize], l_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
+    let mut u_ptr = vec![0usize; n + 1];
+    for &j in l_idx {
+        u_ptr[j + 1] += 1;
+    }
+    for j in 0..n {
+        u_ptr[j + 1] += u_ptr[j];
+    }
+    let mut next = u_ptr[..n].to_vec();
+    let mut u_idx = vec![0usize; l_idx.len()];
     for k in 0..n {
-        for &i0 in &low_idx[low_ptr[k]..low_ptr[k + 1]] {
-            let mut i = i0;
-            while i != NONE && i < k {
-                let next = ancestor[i];
-                ancestor[i] = k;
-                if next == NONE {
-                    parent[i] = k;
-                }
-                i = next;
-            }
+        for &j in &l_idx[l_ptr[k]..l_ptr[k + 1]] {
+            u_idx[next[j]] = k;
+            next[j] += 1;
         }
     }
-    parent
+    (u_ptr, u_idx)
 }
 
 #[cfg(test)]
