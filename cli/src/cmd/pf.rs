@@ -340,7 +340,13 @@ fn push_fixed(out: &mut String, v: f64, width: usize, decimals: u32) {
     for _ in text.len()..width {
         out.push(' ');
     }
-    out.push_str(std::str::from_utf8(text).expect("ASCII digits"));
+    push_ascii(out, text);
+}
+
+/// Appends ASCII bytes (digits, sign, point): a predictable test per byte instead of a
+/// UTF-8 validation per number.
+fn push_ascii(out: &mut String, text: &[u8]) {
+    out.extend(text.iter().map(|&b| char::from(b)));
 }
 
 /// Appends `v` right-aligned in `width` (integers).
@@ -358,7 +364,7 @@ fn push_right(out: &mut String, mut v: u32, width: usize) {
     for _ in buf.len() - k..width {
         out.push(' ');
     }
-    out.push_str(std::str::from_utf8(&buf[k..]).expect("ASCII digits"));
+    push_ascii(out, &buf[k..]);
 }
 
 fn print_text(case: &Case, sol: &PowerFlowSolution) {
