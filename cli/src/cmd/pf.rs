@@ -46,6 +46,7 @@ fn prepare_heap(case_bytes: usize) {
     let want = case_bytes
         .saturating_mul(HEAP_PER_CASE_BYTE)
         .min(MAX_PREFAULT);
+    let huge = huge_pages_on();
     // SAFETY: `mallopt` only sets allocator parameters (a rejected value leaves the
     // defaults); the helpers only allocate, free and read the program break, and need
     // (their `# Safety`) that no other thread allocates: none has started yet.
@@ -63,7 +64,7 @@ fn prepare_heap(case_bytes: usize) {
         // back a 2 MB block with a 4 kB page already in it.
         let bytes = want.next_multiple_of(HUGE);
         if let Some(brk) = grow_heap(bytes + 64) {
-            populate(start, (start + bytes).min(brk));
+            populate(start, (start + bytes).min(brk), huge);
         }
     }
 }
@@ -125,15 +126,34 @@ unsafe fn grow_heap(bytes: usize) -> Option<usize> {
     Some(libc::sbrk(0) as usize)
 }
 
-/// Faults in the heap between `start` and `end` (free memory of the heap's own mapping)
-/// with one `madvise(MADV_POPULATE_WRITE)` instead of one page fault per page, on a
-/// thread of its own, beside the parse (a page the power flow reaches first just faults
-/// in as before). The 2 MB blocks wholly inside are asked for as transparent huge pages
-/// (`MADV_HUGEPAGE`): 4 MB then take ≈ 0.1 ms to fault in and 0.03 ms to unmap at exit,
-/// against 1.5 and 0.4 ms in 4 kB pages (this VM). A kernel without these (before 5.14,
-/// or THP off) refuses the calls or uses 4 kB pages; pages then fault in on first use.
+/// Whether the kernel backs `MADV_HUGEPAGE` memory with transparent huge pages
+/// (`enabled` is `[always]` or `[madvise]`). Read into a stack buffer: nothing is
+/// allocated.
 #[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn populate(start: usize, end: usize) {
+fn huge_pages_on() -> bool {
+    use std::io::Read as _;
+    let mut buf = [0u8; 64];
+    let Ok(mut f) = std::fs::File::open("/sys/kernel/mm/transparent_hugepage/enabled") else {
+        return false;
+    };
+    let n = f.read(&mut buf).unwrap_or(0);
+    let text = &buf[..n];
+    [&b"[always]"[..], b"[madvise]"]
+        .iter()
+        .any(|on| text.windows(on.len()).any(|w| w == *on))
+}
+
+/// Faults in the heap between `start` and `end` (free memory of the heap's own mapping)
+/// with one `madvise(MADV_POPULATE_WRITE)` instead of one page fault per page. The 2 MB
+/// blocks wholly inside are asked for as transparent huge pages (`MADV_HUGEPAGE`): 4 MB
+/// then take ≈ 0.1 ms to fault in and 0.03 ms to unmap at exit, against 1.5 and 0.4 ms in
+/// 4 kB pages (this VM). With `huge` pages on, the call is made here: a thread would make
+/// every later `malloc` take glibc's arena lock (≈ 0.2 ms of the power flow's). Without,
+/// it runs on a thread of its own, beside the parse (a page the power flow reaches first
+/// just faults in as before). A kernel without these calls (before 5.14) refuses them;
+/// pages then fault in on first use.
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn populate(start: usize, end: usize, huge: bool) {
     let from = start.next_multiple_of(4096);
     let (huge_from, huge_to) = (start.next_multiple_of(HUGE), end / HUGE * HUGE);
     // SAFETY: both calls only change how pages of this range are backed and faulted
@@ -158,7 +178,7 @@ fn populate(start: usize, end: usize) {
             libc::MADV_POPULATE_WRITE,
         )
     };
-    if std::thread::Builder::new().spawn(fault_in).is_err() {
+    if huge || std::thread::Builder::new().spawn(fault_in).is_err() {
         fault_in();
     }
 }
