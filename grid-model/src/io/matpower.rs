@@ -928,9 +928,51 @@ fn read_buses(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), P
     Ok(())
 }
 
-fn lookup_bus(case: &Case, r: &RowReader<'_, '_>, col: usize) -> Result<usize, ParseError> {
+/// Bus number → index for the gen and branch tables: a direct table when the numbers are
+/// dense (at most four slots per bus), else the case's map.
+struct BusLookup {
+    /// Index by number (`u32::MAX`: no such bus); empty for the case's map.
+    table: Vec<u32>,
+}
+
+impl BusLookup {
+    fn of(case: &Case) -> Self {
+        let max = case
+            .buses
+            .iter()
+            .map(|b| b.number as usize)
+            .max()
+            .unwrap_or(0);
+        let mut table = Vec::new();
+        if max <= 4 * case.buses.len() + 64 {
+            table = vec![u32::MAX; max + 1];
+            for (i, b) in case.buses.iter().enumerate() {
+                // In range: fewer buses than bytes of text (< 4 GiB).
+                table[b.number as usize] = i as u32;
+            }
+        }
+        BusLookup { table }
+    }
+
+    fn get(&self, case: &Case, number: u32) -> Option<usize> {
+        if self.table.is_empty() {
+            return case.bus_idx(number);
+        }
+        match self.table.get(number as usize) {
+            Some(&i) if i != u32::MAX => Some(i as usize),
+            _ => None,
+        }
+    }
+}
+
+fn lookup_bus(
+    case: &Case,
+    buses: &BusLookup,
+    r: &RowReader<'_, '_>,
+    col: usize,
+) -> Result<usize, ParseError> {
     let number = r.bus_number(col)?;
-    case.bus_idx(number).ok_or_else(|| {
+    buses.get(case, number).ok_or_else(|| {
         err(
             r.file,
             r.row.cell(col).line,
@@ -945,6 +987,7 @@ fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), Pa
     let base = case.base_mva;
     // Machines seen so far at each bus (index).
     let mut per_bus = vec![0usize; case.buses.len()];
+    let buses = BusLookup::of(case);
     let mut dead = Vec::new();
     case.generators.reserve(rows.n_rows());
     for row in rows.rows() {
@@ -954,7 +997,7 @@ fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), Pa
             cols: &GEN_COLS,
             row,
         };
-        let bus = lookup_bus(case, &r, 0)?;
+        let bus = lookup_bus(case, &buses, &r, 0)?;
         let count = &mut per_bus[bus];
         *count += 1;
         // MBASE 0 is MATPOWER's "use baseMVA"; a negative machine base is an error.
@@ -1007,6 +1050,7 @@ fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<()
     seen.reserve(rows.n_rows());
     let mut zero_z = Vec::new();
     case.branches.reserve(rows.n_rows());
+    let buses = BusLookup::of(case);
     for row in rows.rows() {
         let r = RowReader {
             file,
@@ -1014,8 +1058,8 @@ fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<()
             cols: &BRANCH_COLS,
             row,
         };
-        let from = lookup_bus(case, &r, 0)?;
-        let to = lookup_bus(case, &r, 1)?;
+        let from = lookup_bus(case, &buses, &r, 0)?;
+        let to = lookup_bus(case, &buses, &r, 1)?;
         let ratio = r.fin(8)?;
         let shift_deg = r.fin(9)?;
         let (br_r, mut br_x) = (r.fin(2)?, r.fin(3)?);
