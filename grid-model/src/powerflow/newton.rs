@@ -390,28 +390,88 @@ fn singular(context: &str) -> GridError {
     }
 }
 
-/// Bus elimination order: AMD on the Ybus pattern (natural order if AMD fails).
+/// Bus elimination order: the buses that trees hang from the network by peeled first
+/// (a bus with one neighbour left, which adds no fill), then AMD on the rest of the Ybus
+/// pattern (natural order if AMD fails). Peeling is what minimum degree starts with;
+/// done first it leaves AMD a smaller graph.
 fn bus_order(ybus: &Ybus) -> Vec<usize> {
     let n = ybus.n_bus();
     let sym = ybus.matrix().symbolic();
-    let mut perm = vec![0usize; n];
-    let mut perm_inv = vec![0usize; n];
-    let req = amd::order_scratch::<usize>(n, sym.compute_nnz());
+    let (cp, ri) = (sym.col_ptr(), sym.row_idx());
+    let mut order = peel_trees(n, cp, ri);
+    let peeled = order.len();
+    // The rest, renumbered in their own order (so the rows stay sorted).
+    let mut local = vec![NONE; n];
+    let mut rest = Vec::with_capacity(n - peeled);
+    let mut gone = vec![false; n];
+    for &b in &order {
+        gone[b] = true;
+    }
+    for b in (0..n).filter(|&b| !gone[b]) {
+        local[b] = rest.len();
+        rest.push(b);
+    }
+    let m = rest.len();
+    let mut col_ptr = Vec::with_capacity(m + 1);
+    col_ptr.push(0);
+    let mut row_idx = Vec::with_capacity(ri.len());
+    for &b in &rest {
+        row_idx.extend(
+            ri[cp[b]..cp[b + 1]]
+                .iter()
+                .map(|&i| local[i])
+                .filter(|&i| i != NONE),
+        );
+        col_ptr.push(row_idx.len());
+    }
+    let pattern = SymbolicSparseColMat::new_checked(m, m, col_ptr, None, row_idx);
+    let mut perm = vec![0usize; m];
+    let mut perm_inv = vec![0usize; m];
+    let req = amd::order_scratch::<usize>(m, pattern.compute_nnz());
     let ok = MemBuffer::try_new(req).is_ok_and(|mut mem| {
         amd::order(
             &mut perm,
             &mut perm_inv,
-            sym,
+            pattern.as_ref(),
             amd::Control::default(),
             MemStack::new(&mut mem),
         )
         .is_ok()
     });
     if ok {
-        perm
+        order.extend(perm.iter().map(|&k| rest[k]));
     } else {
-        (0..n).collect()
+        order.extend(rest);
     }
+    order
+}
+
+/// The buses removed by peeling, in order: repeatedly a bus with at most one neighbour
+/// not yet removed (pattern: symmetric CSC, diagonal allowed).
+fn peel_trees(n: usize, cp: &[usize], ri: &[usize]) -> Vec<usize> {
+    let mut degree: Vec<usize> = (0..n)
+        .map(|j| ri[cp[j]..cp[j + 1]].iter().filter(|&&i| i != j).count())
+        .collect();
+    let mut order: Vec<usize> = (0..n).filter(|&j| degree[j] <= 1).collect();
+    let mut gone = vec![false; n];
+    for &j in &order {
+        gone[j] = true;
+    }
+    let mut k = 0;
+    while k < order.len() {
+        let j = order[k];
+        k += 1;
+        for &i in &ri[cp[j]..cp[j + 1]] {
+            if i != j && !gone[i] {
+                degree[i] -= 1;
+                if degree[i] <= 1 {
+                    gone[i] = true;
+                    order.push(i);
+                }
+            }
+        }
+    }
+    order
 }
 
 /// faer's LU (COLAMD order, partial pivoting) of Jᵀ, whose CSC is the Jacobian's CSR.
@@ -1068,6 +1128,34 @@ mod tests {
             rp.push(ci.len());
         }
         (rp, ci)
+    }
+
+    /// Peeling takes the trees hanging from a ring (and a whole tree component) leaf
+    /// first, and leaves the ring; the order is a permutation of the buses.
+    #[test]
+    fn trees_are_peeled_before_the_ring() {
+        // Ring 0-1-2-3; the chain 3-4-5 hangs from 3; 6-7 is a separate tree.
+        let edges = [(0, 1), (1, 2), (2, 3), (3, 0), (3, 4), (4, 5), (6, 7)];
+        let n = 8;
+        let mut cols: Vec<Vec<usize>> = (0..n).map(|j| vec![j]).collect();
+        for &(a, b) in &edges {
+            cols[a].push(b);
+            cols[b].push(a);
+        }
+        let mut cp = vec![0];
+        let mut ri = Vec::new();
+        for c in &mut cols {
+            c.sort_unstable();
+            ri.extend_from_slice(c);
+            cp.push(ri.len());
+        }
+        let order = peel_trees(n, &cp, &ri);
+        assert_eq!(order, vec![5, 6, 7, 4]);
+        let case = case("case2383wp");
+        let ybus = Ybus::new(&case).unwrap();
+        let mut all = bus_order(&ybus);
+        all.sort_unstable();
+        assert_eq!(all, (0..case.buses.len()).collect::<Vec<_>>());
     }
 
     /// The row-wise scatter gives the Jacobian positions the binary search gives.
