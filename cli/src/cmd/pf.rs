@@ -330,14 +330,17 @@ fn push_fixed(out: &mut String, v: f64, width: usize, decimals: u32) {
     use std::fmt::Write as _;
     let scale = 10f64.powi(decimals as i32);
     let m = v.abs() * scale;
-    let frac = m - m.trunc();
+    // Below 1e15 (and not NaN) the integer part is exact as u64: no libm trunc/round.
+    let int = if m < 1e15 { m as u64 } else { 0 };
+    let frac = m - int as f64;
     // The product's rounding error is below 1 ulp of m; stay clear of the tie by 4.
     let near_tie = (frac - 0.5).abs() <= 4.0 * m * f64::EPSILON;
-    if !v.is_finite() || m >= 1e15 || near_tie {
+    if !v.is_finite() || !(m < 1e15) || near_tie {
         let _ = write!(out, "{v:>width$.prec$}", prec = decimals as usize);
         return;
     }
-    let mut digits = m.round() as u64;
+    // Rounded half away from zero, as `f64::round` (a tie went to `fmt` above).
+    let mut digits = int + u64::from(frac >= 0.5);
     let mut buf = [0u8; 32];
     let mut k = buf.len();
     for d in 0..decimals.max(1) + 20 {

@@ -689,8 +689,9 @@ impl RowReader<'_, '_> {
     #[inline]
     fn int(&self, col: usize) -> Result<i64, ParseError> {
         let v = self.row.cells[col].val;
-        // NaN and ±Inf have a NaN fraction: they take the slow path.
-        if v.fract() == 0.0 && v.abs() <= 4.0e9 {
+        // NaN and ±Inf fail the bound and take the slow path. Within it, the integral
+        // test by a round trip through i64 (`fract` is a libm call without SSE4.1).
+        if v.abs() <= 4.0e9 && (v as i64) as f64 == v {
             return Ok(v as i64);
         }
         self.int_slow(col)
