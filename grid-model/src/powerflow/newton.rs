@@ -782,11 +782,12 @@ impl Stamp<'_> {
         for p in 0..yval.len() {
             let [pt, qt, pv, qv] = self.map[p];
             let (i, j) = (yri[p], self.col[p] as usize);
-            let vi = self.v[i];
-            let ds_dth = -jj * vi * (yval[p] * self.v[j]).conj();
-            let ds_dvm = vi * (yval[p] * self.e[j]).conj();
-            jv[pt as usize] = ds_dth.re;
-            jv[qt as usize] = ds_dth.im;
+            // ∂S_i/∂|V_j| = V_i·conj(Y_ij·e_j), and ∂S_i/∂θ_j = −j·V_i·conj(Y_ij·V_j), which is
+            // −j·|V_j| times the first (V_j = |V_j|·e_j).
+            let ds_dvm = self.v[i] * (yval[p] * self.e[j]).conj();
+            let vm_j = vm[j];
+            jv[pt as usize] = vm_j * ds_dvm.im;
+            jv[qt as usize] = -(vm_j * ds_dvm.re);
             jv[pv as usize] = ds_dvm.re;
             jv[qv as usize] = ds_dvm.im;
         }
