@@ -277,13 +277,33 @@ impl StaticLu {
                 i += 1;
             }
         }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            let u = dg[i] + 1..rp[i + 1];
-            for (&v, &c) in val[u.clone()].iter().zip(&ci[u]) {
-                s -= v * at(b, c);
+        // Backwards, twin rows again in one pass over the columns past both (the first
+        // row's term in column i + 1 is taken last, once that unknown is known).
+        let mut end = n;
+        while end > 0 {
+            let i = end - 1;
+            if i > 0 && self.twin[i - 1] {
+                let u1 = dg[i] + 1..rp[i + 1];
+                let u0 = dg[i - 1] + 2..rp[i];
+                let (mut s0, mut s1) = (b[i - 1], b[i]);
+                for ((&c, &v0), &v1) in ci[u1.clone()].iter().zip(&val[u0]).zip(&val[u1]) {
+                    let x = at(b, c);
+                    s0 -= v0 * x;
+                    s1 -= v1 * x;
+                }
+                let x1 = s1 / val[dg[i]];
+                b[i] = x1;
+                b[i - 1] = (s0 - val[dg[i - 1] + 1] * x1) / val[dg[i - 1]];
+                end -= 2;
+            } else {
+                let mut s = b[i];
+                let u = dg[i] + 1..rp[i + 1];
+                for (&v, &c) in val[u.clone()].iter().zip(&ci[u]) {
+                    s -= v * at(b, c);
+                }
+                b[i] = s / val[dg[i]];
+                end -= 1;
             }
-            b[i] = s / val[dg[i]];
         }
     }
 }
