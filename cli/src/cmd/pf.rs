@@ -330,12 +330,13 @@ fn push_fixed(out: &mut String, v: f64, width: usize, decimals: u32) {
     use std::fmt::Write as _;
     let scale = 10f64.powi(decimals as i32);
     let m = v.abs() * scale;
-    // Below 1e15 (and not NaN) the integer part is exact as u64: no libm trunc/round.
+    // Below 1e15 the integer part is exact as u64: no libm trunc/round (larger, NaN and
+    // infinite values go to `fmt` below).
     let int = if m < 1e15 { m as u64 } else { 0 };
     let frac = m - int as f64;
     // The product's rounding error is below 1 ulp of m; stay clear of the tie by 4.
     let near_tie = (frac - 0.5).abs() <= 4.0 * m * f64::EPSILON;
-    if !v.is_finite() || !(m < 1e15) || near_tie {
+    if !v.is_finite() || m >= 1e15 || near_tie {
         let _ = write!(out, "{v:>width$.prec$}", prec = decimals as usize);
         return;
     }
