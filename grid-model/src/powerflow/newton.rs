@@ -375,7 +375,7 @@ struct NewtonSolver {
     use_pivoting: bool,
     supernodal: bool,
     f: Vec<f64>,
-    /// Bus voltages, currents and voltage directions (V/|V|) of the last mismatch.
+    /// Bus voltages, currents and voltage directions (e^jθ) of the last mismatch.
     v: Vec<c64>,
     i: Vec<c64>,
     e: Vec<c64>,
@@ -680,12 +680,9 @@ impl NewtonSolver {
         va: &[f64],
     ) -> (f64, usize) {
         for (b, v) in self.v.iter_mut().enumerate() {
-            *v = c64::from_polar(vm[b], va[b]);
-            self.e[b] = if vm[b] != 0.0 {
-                *v / vm[b]
-            } else {
-                c64::new(1.0, 0.0)
-            };
+            let (sin, cos) = va[b].sin_cos();
+            self.e[b] = c64::new(cos, sin);
+            *v = c64::new(vm[b] * cos, vm[b] * sin);
         }
         net.mul_by_entries(&self.col, &self.v, &mut self.i);
         let (mut worst, mut at) = (0.0f64, 0);
