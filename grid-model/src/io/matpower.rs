@@ -837,8 +837,10 @@ fn build_case(fields: &Fields<'_>, file: &Path) -> Result<Case, ParseError> {
         }
     }
     read_buses(&mut case, fields, file)?;
-    read_gens(&mut case, fields, file)?;
-    read_branches(&mut case, fields, file)?;
+    // One bus index for both tables: neither adds a bus.
+    let buses = BusLookup::of(&case);
+    read_gens(&mut case, &buses, fields, file)?;
+    read_branches(&mut case, &buses, fields, file)?;
     read_bus_names(&mut case, fields, file);
     Ok(case)
 }
@@ -983,12 +985,16 @@ fn lookup_bus(
     })
 }
 
-fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), ParseError> {
+fn read_gens(
+    case: &mut Case,
+    buses: &BusLookup,
+    fields: &Fields<'_>,
+    file: &Path,
+) -> Result<(), ParseError> {
     let rows = matrix(fields, "gen", &GEN_COLS, file)?;
     let base = case.base_mva;
     // Machines seen so far at each bus (index).
     let mut per_bus = vec![0usize; case.buses.len()];
-    let buses = BusLookup::of(case);
     let mut dead = Vec::new();
     case.generators.reserve(rows.n_rows());
     for row in rows.rows() {
@@ -998,7 +1004,7 @@ fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), Pa
             cols: &GEN_COLS,
             row,
         };
-        let bus = lookup_bus(case, &buses, &r, 0)?;
+        let bus = lookup_bus(case, buses, &r, 0)?;
         let count = &mut per_bus[bus];
         *count += 1;
         // MBASE 0 is MATPOWER's "use baseMVA"; a negative machine base is an error.
@@ -1045,13 +1051,17 @@ fn read_gens(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), Pa
     Ok(())
 }
 
-fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<(), ParseError> {
+fn read_branches(
+    case: &mut Case,
+    buses: &BusLookup,
+    fields: &Fields<'_>,
+    file: &Path,
+) -> Result<(), ParseError> {
     let rows = matrix(fields, "branch", &BRANCH_COLS, file)?;
     let mut seen: IntMap<(usize, usize), usize> = IntMap::default();
     seen.reserve(rows.n_rows());
     let mut zero_z = Vec::new();
     case.branches.reserve(rows.n_rows());
-    let buses = BusLookup::of(case);
     for row in rows.rows() {
         let r = RowReader {
             file,
@@ -1059,8 +1069,8 @@ fn read_branches(case: &mut Case, fields: &Fields<'_>, file: &Path) -> Result<()
             cols: &BRANCH_COLS,
             row,
         };
-        let from = lookup_bus(case, &buses, &r, 0)?;
-        let to = lookup_bus(case, &buses, &r, 1)?;
+        let from = lookup_bus(case, buses, &r, 0)?;
+        let to = lookup_bus(case, buses, &r, 1)?;
         let ratio = r.fin(8)?;
         let shift_deg = r.fin(9)?;
         let (br_r, mut br_x) = (r.fin(2)?, r.fin(3)?);

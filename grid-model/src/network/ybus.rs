@@ -39,20 +39,20 @@ impl BranchStamp {
         let tap = if br.tap == 0.0 { 1.0 } else { br.tap };
         let charging = c64::new(0.0, br.b / 2.0);
         let tt = ys + charging + c64::new(br.g_to, br.b_to);
+        let ff = ys + charging + c64::new(br.g_from, br.b_from);
         if tap == 1.0 && br.shift_deg == 0.0 {
             // A line: the divisions by t = 1 below would give these values (up to the sign
             // of a zero part), without their cost.
             return Some(BranchStamp {
-                ff: ys + charging + c64::new(br.g_from, br.b_from),
+                ff,
                 ft: -ys,
                 tf: -ys,
                 tt,
             });
         }
         let t = c64::from_polar(tap, br.shift_deg.to_radians());
-        let ff = (ys + charging + c64::new(br.g_from, br.b_from)) / (tap * tap);
         Some(BranchStamp {
-            ff,
+            ff: ff / (tap * tap),
             ft: -ys / t.conj(),
             tf: -ys / t,
             tt,

@@ -390,23 +390,18 @@ fn singular(context: &str) -> GridError {
     }
 }
 
-/// Bus elimination order: the buses that trees hang from the network by peeled first
-/// (a bus with one neighbour left, which adds no fill), then AMD on the rest of the Ybus
+/// Bus elimination order: first the trees hanging from the network, peeled leaf first
+/// (a bus with at most one neighbour left adds no fill), then AMD on the rest of the Ybus
 /// pattern (natural order if AMD fails). Peeling is what minimum degree starts with;
-/// done first it leaves AMD a smaller graph.
+/// done first, it leaves AMD a smaller graph.
 fn bus_order(ybus: &Ybus) -> Vec<usize> {
     let n = ybus.n_bus();
     let sym = ybus.matrix().symbolic();
     let (cp, ri) = (sym.col_ptr(), sym.row_idx());
-    let mut order = peel_trees(n, cp, ri);
-    let peeled = order.len();
+    let (mut order, gone) = peel_trees(n, cp, ri);
     // The rest, renumbered in their own order (so the rows stay sorted).
     let mut local = vec![NONE; n];
-    let mut rest = Vec::with_capacity(n - peeled);
-    let mut gone = vec![false; n];
-    for &b in &order {
-        gone[b] = true;
-    }
+    let mut rest = Vec::with_capacity(n - order.len());
     for b in (0..n).filter(|&b| !gone[b]) {
         local[b] = rest.len();
         rest.push(b);
@@ -446,9 +441,9 @@ fn bus_order(ybus: &Ybus) -> Vec<usize> {
     order
 }
 
-/// The buses removed by peeling, in order: repeatedly a bus with at most one neighbour
-/// not yet removed (pattern: symmetric CSC, diagonal allowed).
-fn peel_trees(n: usize, cp: &[usize], ri: &[usize]) -> Vec<usize> {
+/// The buses removed by peeling, in order, and which they are: repeatedly a bus with at
+/// most one neighbour not yet removed (pattern: symmetric CSC, diagonal allowed).
+fn peel_trees(n: usize, cp: &[usize], ri: &[usize]) -> (Vec<usize>, Vec<bool>) {
     let mut degree: Vec<usize> = (0..n)
         .map(|j| ri[cp[j]..cp[j + 1]].iter().filter(|&&i| i != j).count())
         .collect();
@@ -471,7 +466,7 @@ fn peel_trees(n: usize, cp: &[usize], ri: &[usize]) -> Vec<usize> {
             }
         }
     }
-    order
+    (order, gone)
 }
 
 /// faer's LU (COLAMD order, partial pivoting) of Jᵀ, whose CSC is the Jacobian's CSR.
@@ -1147,8 +1142,9 @@ mod tests {
             ri.extend_from_slice(c);
             cp.push(ri.len());
         }
-        let order = peel_trees(n, &cp, &ri);
+        let (order, gone) = peel_trees(n, &cp, &ri);
         assert_eq!(order, vec![5, 6, 7, 4]);
+        assert_eq!(gone, [false, false, false, false, true, true, true, true]);
         let case = case("case2383wp");
         let ybus = Ybus::new(&case).unwrap();
         let mut all = bus_order(&ybus);

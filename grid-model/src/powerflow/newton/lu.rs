@@ -240,7 +240,7 @@ impl StaticLu {
         (e, rest)
     }
 
-    /// Solves L·U·x = b in place (after a successful [`StaticLu::factor`]).
+    /// Solves L·U·x = b in place (after a successful [`StaticLu::factor_in_place`]).
     pub(super) fn solve(&self, b: &mut [f64]) {
         let (rp, ci, dg, val) = (&self.row_ptr, &self.col_idx, &self.diag, &self.val);
         let n = dg.len();
