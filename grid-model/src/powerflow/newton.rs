@@ -369,6 +369,9 @@ struct NewtonSolver {
     /// The LU pattern's positions that no Jacobian value takes (fill), zeroed before the
     /// Jacobian is stamped into the factor's own values.
     fill: Vec<u32>,
+    /// The diagonal positions of the padded rows (PV buses' |V|), set to 1 after the fill
+    /// is zeroed.
+    unit: Vec<u32>,
     lu: StaticLu,
     /// faer's partially pivoted LU, built when the static pivots are rejected.
     pivoting: Option<PivotingLu>,
@@ -483,8 +486,7 @@ impl PivotingLu {
         let (rp, ci) = lu.pattern();
         let n = rp.len() - 1;
         let nnz = ci.len();
-        let ci = ci.iter().map(|&c| c as usize).collect();
-        let pattern = SymbolicSparseColMat::new_checked(n, n, rp.to_vec(), None, ci);
+        let pattern = SymbolicSparseColMat::new_checked(n, n, rp, None, ci);
         let jt = SparseColMat::new(pattern, vec![0.0; nnz]);
         let threshold = if supernodal {
             SupernodalThreshold::FORCE_SUPERNODAL
@@ -547,6 +549,7 @@ impl Clone for NewtonSolver {
             map: self.map.clone(),
             col: self.col.clone(),
             fill: self.fill.clone(),
+            unit: self.unit.clone(),
             lu: self.lu.clone(),
             pivoting: None,
             use_pivoting: self.use_pivoting,
@@ -573,22 +576,23 @@ impl NewtonSolver {
         opts: &PfOptions,
     ) -> Result<Self, GridError> {
         let n = role.len();
-        // Variables numbered in elimination order: θ then |V| of each bus.
+        // Unknowns numbered in elimination order, two per bus: θ, then |V|. A PV bus's
+        // second unknown is padding (an identity row and column, a zero mismatch), so
+        // that every bus is one 2×2 block of the LU.
         let (mut th, mut vv) = (vec![NONE; n], vec![NONE; n]);
         let mut nvar = 0;
         for &b in order {
             if matches!(role[b], BusRole::Pv | BusRole::Pq) {
                 th[b] = nvar;
-                nvar += 1;
-            }
-            if role[b] == BusRole::Pq {
-                vv[b] = nvar;
-                nvar += 1;
+                if role[b] == BusRole::Pq {
+                    vv[b] = nvar + 1;
+                }
+                nvar += 2;
             }
         }
         let (ysym, _) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        let lu = jacobian_lu(order, &th, &vv, ycp, yri)
+        let lu = jacobian_lu(&th, ycp, yri)
             .filter(|lu| u32::try_from(lu.nnz()).is_ok_and(|n| n < SLOT_NONE))
             .ok_or_else(|| {
                 GridError::InvalidCase(format!("{nvar} power-flow unknowns: too many"))
@@ -598,6 +602,11 @@ impl NewtonSolver {
             slot_by_search(&lu, ycp, yri, &th, &vv, &mut map);
         }
         let fill = fill_slots(lu.nnz(), &map);
+        let unit = (0..n)
+            .filter(|&b| th[b] != NONE && vv[b] == NONE)
+            // In range: below nnz, which fits u32.
+            .map(|b| lu.diag_slot(th[b] + 1) as u32)
+            .collect();
         let spare = lu.nnz() as u32;
         for slot in map.iter_mut().flatten().filter(|s| **s == SLOT_NONE) {
             *slot = spare;
@@ -613,6 +622,7 @@ impl NewtonSolver {
             map,
             col,
             fill,
+            unit,
             lu,
             pivoting: None,
             use_pivoting: opts.pivoting,
@@ -640,6 +650,9 @@ impl NewtonSolver {
             let jv = lu.values_mut();
             for &p in &self.fill {
                 jv[p as usize] = 0.0;
+            }
+            for &p in &self.unit {
+                jv[p as usize] = 1.0;
             }
             stamp.write(net, data, vm, jv);
         };
@@ -691,11 +704,13 @@ impl NewtonSolver {
             let fp = s.re - data.sg[b].0 + p_demand(d, vm[b]);
             self.f[self.th[b]] = fp;
             let mut m = fp.abs();
+            // A PV bus's padded unknown has a zero mismatch.
+            let mut fq = 0.0;
             if self.vv[b] != NONE {
-                let fq = s.im - qg + q_demand(d, vm[b]);
-                self.f[self.vv[b]] = fq;
+                fq = s.im - qg + q_demand(d, vm[b]);
                 m = m.max(fq.abs());
             }
+            self.f[self.th[b] + 1] = fq;
             if m > worst || m.is_nan() {
                 // Also catches NaN, which then stays the worst.
                 worst = m;
@@ -799,25 +814,17 @@ impl Stamp<'_> {
     }
 }
 
-/// The static LU of the Jacobian, whose unknowns (`th`, `vv`: θ then |V| of each bus, in
-/// the bus `order`) form one dense block per bus coupled as the buses are in the Ybus
-/// pattern (`ycp`, `yri`; structurally symmetric): its fill is found on the graph of
-/// the buses with unknowns.
-fn jacobian_lu(
-    order: &[usize],
-    th: &[usize],
-    vv: &[usize],
-    ycp: &[usize],
-    yri: &[usize],
-) -> Option<StaticLu> {
-    let mut block = vec![NONE; th.len()];
-    let mut size = Vec::with_capacity(order.len());
-    for &b in order.iter().filter(|&&b| th[b] != NONE) {
-        block[b] = size.len();
-        size.push(if vv[b] == NONE { 1u8 } else { 2 });
-    }
-    let (low_ptr, low_idx) = lower_blocks(size.len(), &block, ycp, yri);
-    StaticLu::of_blocks(&size, &low_ptr, &low_idx)
+/// The static LU of the Jacobian, whose unknowns (θ at `th`, |V| next, for each bus with
+/// unknowns) form one 2×2 block per bus, coupled as the buses are in the Ybus pattern
+/// (`ycp`, `yri`; structurally symmetric).
+fn jacobian_lu(th: &[usize], ycp: &[usize], yri: &[usize]) -> Option<StaticLu> {
+    let block: Vec<usize> = th
+        .iter()
+        .map(|&t| if t == NONE { NONE } else { t / 2 })
+        .collect();
+    let nb = th.iter().filter(|&&t| t != NONE).count();
+    let (low_ptr, low_idx) = lower_blocks(nb, &block, ycp, yri);
+    StaticLu::of_blocks(&low_ptr, &low_idx)
 }
 
 /// The lower block pattern of the Ybus pattern (`ycp`, `yri`; either triangle or both)
@@ -886,29 +893,32 @@ fn scatter_slots(
             cursor[i] += 1;
         }
     }
-    let (rp, ci) = lu.pattern();
-    // at[c]: the offset of column c in the rows of bus i (its P and Q rows share their
-    // columns). Left stale for the next bus: every column read is in its rows.
-    let mut at = vec![0u32; rp.len() - 1];
+    let (bp, bc) = lu.blocks();
+    // at[J]: the offset of block column J in the rows of bus i (the block row th[i] / 2;
+    // its P and Q rows share their columns). Left stale for the next bus: every block
+    // read is in its rows.
+    let mut at = vec![0u32; bp.len() - 1];
     for i in (0..n).filter(|&i| th[i] != NONE) {
-        let r = th[i];
-        for (o, &c) in ci[rp[r]..rp[r + 1]].iter().enumerate() {
+        let r = th[i] / 2;
+        let (s, e) = (bp[r], bp[r + 1]);
+        for (o, &j) in bc[s..e].iter().enumerate() {
             // In range: the pattern has fewer than 2³² entries (`NewtonSolver::new`).
-            at[c as usize] = o as u32;
+            at[j as usize] = 2 * o as u32;
         }
-        let p_row = rp[r] as u32;
+        let p_row = 4 * s as u32;
         let q_row = if vv[i] == NONE {
             SLOT_NONE
         } else {
-            rp[vv[i]] as u32
+            p_row + 2 * (e - s) as u32
         };
         for q in ycp[i]..ycp[i + 1] {
             let j = yri[q];
+            // Unknown c is column c % 2 of block column c / 2.
             let slot = |row: u32, c: usize| {
                 if row == SLOT_NONE || c == NONE {
                     SLOT_NONE
                 } else {
-                    row + at[c]
+                    row + at[c / 2] + (c % 2) as u32
                 }
             };
             map[tpos[q]] = [
@@ -1063,64 +1073,53 @@ mod tests {
         read_matpower(&path).unwrap_or_else(|e| panic!("{e}"))
     }
 
-    /// The fill found on the bus graph and expanded to θ/|V| is the fill of the Jacobian
-    /// pattern itself, for all-PQ, PV/PQ and flat-PV roles.
+    /// The fill the symbolic pass finds is the elimination game's on the graph of the
+    /// buses with unknowns, in the solver's order, for all-PQ, PV/PQ and all-PV roles;
+    /// each such bus is one block, θ first.
     #[test]
-    fn bus_graph_symbolic_equals_jacobian_symbolic() {
+    fn block_symbolic_equals_elimination_game() {
         for name in ["case9", "case118", "case300", "case2383wp"] {
             let case = case(name);
             let ybus = Ybus::new(&case).unwrap();
             let topo = Topology::new(&case);
             let data = BusData::new(&case, &ybus, &topo);
             let order = bus_order(&ybus);
-            let all_pq: Vec<BusRole> = data
-                .role
-                .iter()
-                .map(|&r| if r == BusRole::Pv { BusRole::Pq } else { r })
-                .collect();
-            let all_pv: Vec<BusRole> = data
-                .role
-                .iter()
-                .map(|&r| if r == BusRole::Pq { BusRole::Pv } else { r })
-                .collect();
-            for role in [data.role.clone(), all_pq, all_pv] {
+            let swap = |from, to| -> Vec<BusRole> {
+                let r = data.role.iter();
+                r.map(|&r| if r == from { to } else { r }).collect()
+            };
+            let roles = [
+                data.role.clone(),
+                swap(BusRole::Pv, BusRole::Pq),
+                swap(BusRole::Pq, BusRole::Pv),
+            ];
+            for role in roles {
                 let opts = PfOptions::default();
                 let solver = NewtonSolver::new(&ybus, &role, &order, &opts).unwrap();
+                let (th, vv) = (&solver.th, &solver.vv);
+                let nb = th.iter().filter(|&&t| t != NONE).count();
+                let mut low = vec![Vec::new(); nb];
                 let (ysym, _) = ybus.matrix().parts();
-                let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-                let (rp, ci) = jacobian_pattern(&solver.th, &solver.vv, ycp, yri);
-                let direct = StaticLu::new(rp.len() - 1, &rp, &ci).unwrap();
-                assert_eq!(solver.lu.pattern(), direct.pattern(), "{name}");
+                for j in 0..case.buses.len() {
+                    for &i in &ysym.row_idx()[ysym.col_ptr()[j]..ysym.col_ptr()[j + 1]] {
+                        if th[i] != NONE && th[j] != NONE && th[i] > th[j] {
+                            low[th[i] / 2].push(th[j] / 2);
+                        }
+                    }
+                }
+                let mut low_ptr = vec![0];
+                for row in &low {
+                    low_ptr.push(low_ptr[low_ptr.len() - 1] + row.len());
+                }
+                let (ptr, col) = lu::filled_by_elimination(&low_ptr, &low.concat());
+                assert_eq!(solver.lu.blocks(), (&ptr[..], &col[..]), "{name}");
+                for b in (0..th.len()).filter(|&b| th[b] != NONE) {
+                    assert_eq!(th[b] % 2, 0);
+                    let pq = role[b] == BusRole::Pq;
+                    assert_eq!(vv[b], if pq { th[b] + 1 } else { NONE });
+                }
             }
         }
-    }
-
-    /// The Jacobian's pattern by rows (equations), as CSR with repeats.
-    fn jacobian_pattern(
-        th: &[usize],
-        vv: &[usize],
-        ycp: &[usize],
-        yri: &[usize],
-    ) -> (Vec<usize>, Vec<usize>) {
-        let nvar = th.iter().chain(vv).filter(|&&x| x != NONE).count();
-        let mut rows = vec![Vec::new(); nvar];
-        for i in (0..th.len()).filter(|&i| th[i] != NONE) {
-            let cols: Vec<usize> = yri[ycp[i]..ycp[i + 1]]
-                .iter()
-                .flat_map(|&j| [th[j], vv[j]])
-                .filter(|&x| x != NONE)
-                .collect();
-            for var in [th[i], vv[i]].into_iter().filter(|&x| x != NONE) {
-                rows[var] = cols.clone();
-            }
-        }
-        let mut rp = vec![0];
-        let mut ci = Vec::new();
-        for r in rows {
-            ci.extend(r);
-            rp.push(ci.len());
-        }
-        (rp, ci)
     }
 
     /// Peeling takes the trees hanging from a ring (and a whole tree component) leaf

@@ -1,12 +1,16 @@
-//! Sparse LU without pivoting, in a fixed elimination order, for a structurally
-//! symmetric matrix (the Newton power-flow Jacobian numbered in AMD order of the bus graph).
+//! Sparse LU without pivoting, in a fixed elimination order, of a matrix of dense 2×2
+//! blocks whose block pattern is structurally symmetric: the Newton power-flow Jacobian,
+//! one block per bus (its θ and |V| unknowns; a PV bus's |V| row and column are padded
+//! with the identity), the buses in AMD order of the bus graph.
 //!
-//! The symbolic pass computes the exact fill pattern once: the elimination tree, the row
-//! patterns of L, and U with the transposed pattern, all in one row-wise (CSR) array with
-//! sorted columns. For a matrix of dense blocks (the θ/|V| unknowns of a bus) it works on
-//! the block graph and expands the result. Each numeric factorisation is an in-place
-//! row-by-row (IKJ) elimination over that pattern, without allocation. A pivot that is small against its row, or a
-//! large multiplier, is reported so the caller can fall back to a pivoting LU.
+//! The symbolic pass computes the exact block fill once: the elimination tree, the block
+//! row patterns of L, and U with the transposed pattern, in one row-wise (CSR) array with
+//! sorted block columns. Each numeric factorisation is an in-place row-by-row (IKJ)
+//! elimination over that pattern, without allocation: both rows of a block row at once,
+//! with both rows of each pivot block, one column index per block. The arithmetic is that
+//! of the scalar row-by-row elimination in the same order; a padded row or column only
+//! adds exact zeros. A pivot that is small against its row, or a large multiplier, is
+//! reported so the caller can fall back to a pivoting LU.
 
 const NONE: usize = usize::MAX;
 
@@ -15,134 +19,100 @@ const PIVOT_REL: f64 = 1e-6;
 /// A multiplier |l_ik| above this signals element growth.
 const MAX_MULTIPLIER: f64 = 1e6;
 
-/// LU factors L (unit lower) and U sharing one CSR pattern. Column indices are 32-bit
-/// (half the index traffic of the elimination); [`StaticLu::new`] refuses larger orders.
+/// LU factors L (unit lower) and U of a 2×2-block matrix, sharing one block CSR pattern.
+/// Block columns are 32-bit (half the index traffic of the elimination);
+/// [`StaticLu::of_blocks`] refuses larger orders.
+///
+/// Block row `b` holds the blocks `ptr[b]..ptr[b + 1]`, in columns `col` (sorted). Its
+/// values start at `4·ptr[b]`: its first row (two values per block, for the block's two
+/// columns), then its second row. That is also the CSR layout of the scalar matrix, in
+/// which block `b` is rows and columns `2b` and `2b + 1`.
 #[derive(Debug, Clone)]
 pub(super) struct StaticLu {
-    row_ptr: Vec<usize>,
-    col_idx: Vec<u32>,
-    /// Position of the diagonal in each row.
+    ptr: Vec<usize>,
+    col: Vec<u32>,
+    /// Position of the diagonal block in each block row.
     diag: Vec<usize>,
     val: Vec<f64>,
-    /// Reciprocal of each accepted pivot (multipliers are products, not quotients).
+    /// Reciprocal of each accepted (scalar) pivot: multipliers are products, not quotients.
     inv_pivot: Vec<f64>,
-    /// Scratch: position of each column within the row being eliminated.
+    /// Scratch: position of each block column within the block row being eliminated.
     pos: Vec<u32>,
-    /// Whether row i + 1 has the same columns as row i (the two rows of a PQ bus), for
-    /// the first row of each such pair.
-    twin: Vec<bool>,
 }
 
 impl StaticLu {
-    /// Symbolic factorisation of the n×n pattern given as CSR rows (any order, duplicates
-    /// allowed); the pattern is symmetrised and the diagonal added. `None` when `n` does
-    /// not fit the 32-bit column indices.
-    #[cfg(test)]
-    pub(super) fn new(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> Option<Self> {
-        let (low_ptr, low_idx) = lower_adjacency(n, row_ptr, col_idx);
-        let mut lu = Self::of_blocks(&vec![1; n], &low_ptr, &low_idx)?;
-        lu.twin = twin_rows(&lu.row_ptr, &lu.col_idx);
-        Some(lu)
-    }
-
-    /// Symbolic factorisation of a matrix of dense blocks: block `b` (in elimination
-    /// order) holds `size[b]` (1 or 2) consecutive unknowns, and the blocks are coupled
-    /// as the lower block pattern says (CSR: for each block row k, the blocks j < k it is
-    /// coupled to, in any order, duplicates allowed; the upper part is its transpose and
-    /// the diagonal is added). The fill is found on the block graph and expanded to the
-    /// unknowns: the pattern [`StaticLu::new`] finds on the expanded matrix, for less
-    /// work. The rows of a block share their columns. `None` for a block of another size,
-    /// or when the unknowns do not fit the 32-bit column indices.
-    pub(super) fn of_blocks(size: &[u8], low_ptr: &[usize], low_idx: &[usize]) -> Option<Self> {
-        let nb = size.len();
-        if size.iter().any(|&s| !(1..=2).contains(&s)) {
-            return None;
-        }
-        let mut first = Vec::with_capacity(nb + 1);
-        first.push(0usize);
-        for &s in size {
-            first.push(first[first.len() - 1] + usize::from(s));
-        }
-        let n = first[nb];
-        u32::try_from(n + 1).ok()?;
+    /// Symbolic factorisation of the 2×2-block matrix whose lower block pattern is given
+    /// (CSR: for each block row k, the blocks j < k it is coupled to, in any order,
+    /// duplicates allowed); the upper part is its transpose and the diagonal is added.
+    /// `None` when the scalar order does not fit the 32-bit indices.
+    pub(super) fn of_blocks(low_ptr: &[usize], low_idx: &[usize]) -> Option<Self> {
+        let nb = low_ptr.len() - 1;
+        u32::try_from(2 * nb + 1).ok()?;
         let (l_ptr, l_idx) = row_patterns(nb, low_ptr, low_idx);
         let (u_ptr, u_idx) = transpose(nb, &l_ptr, &l_idx);
-        // Each block row's columns once (L's blocks, its own, U's: sorted), copied to its
-        // second row. Two columns are written per block and the cursor moves by its size:
-        // one spare entry at the end takes a last block's second write.
-        let mut rp = Vec::with_capacity(n + 1);
-        rp.push(0usize);
-        let mut diag = Vec::with_capacity(n);
-        let mut ci = vec![0u32; expanded_len(size, &l_ptr, &l_idx) + 1];
-        let put = |ci: &mut [u32], p: &mut usize, j: usize| {
-            // In range: n + 1 fits u32 (checked above).
-            ci[*p] = first[j] as u32;
-            ci[*p + 1] = first[j] as u32 + 1;
-            *p += usize::from(size[j]);
-        };
+        let blocks = 2 * l_idx.len() + nb;
+        let mut ptr = Vec::with_capacity(nb + 1);
+        ptr.push(0usize);
+        let mut col = Vec::with_capacity(blocks);
+        let mut diag = Vec::with_capacity(nb);
+        // In range: every block index is below nb, which fits u32 (checked above).
         for b in 0..nb {
-            let start = rp[rp.len() - 1];
-            let mut p = start;
-            for &j in &l_idx[l_ptr[b]..l_ptr[b + 1]] {
-                put(&mut ci, &mut p, j);
-            }
-            let n_low = p - start;
-            put(&mut ci, &mut p, b);
-            for &j in &u_idx[u_ptr[b]..u_ptr[b + 1]] {
-                put(&mut ci, &mut p, j);
-            }
-            let len = p - start;
-            diag.push(start + n_low);
-            rp.push(p);
-            if size[b] == 2 {
-                ci.copy_within(start..p, p);
-                diag.push(p + n_low + 1);
-                rp.push(p + len);
-            }
+            col.extend(l_idx[l_ptr[b]..l_ptr[b + 1]].iter().map(|&j| j as u32));
+            diag.push(col.len());
+            col.push(b as u32);
+            col.extend(u_idx[u_ptr[b]..u_ptr[b + 1]].iter().map(|&j| j as u32));
+            ptr.push(col.len());
         }
-        ci.truncate(rp[n]);
-        let mut twin = vec![false; n];
-        for b in (0..nb).filter(|&b| size[b] == 2) {
-            twin[first[b]] = true;
-        }
-        Some(Self::with_pattern(rp, ci, diag, twin))
-    }
-
-    /// The factors on a pattern, with sorted columns, the diagonal at `diag` and the
-    /// `twin` rows marked.
-    fn with_pattern(
-        row_ptr: Vec<usize>,
-        col_idx: Vec<u32>,
-        diag: Vec<usize>,
-        twin: Vec<bool>,
-    ) -> Self {
-        let (n, nnz) = (diag.len(), col_idx.len());
-        StaticLu {
-            twin,
-            row_ptr,
-            col_idx,
+        Some(StaticLu {
+            ptr,
+            col,
             diag,
-            val: vec![0.0; nnz + 1],
-            inv_pivot: vec![0.0; n],
-            pos: vec![0; n],
-        }
+            val: vec![0.0; 4 * blocks + 1],
+            inv_pivot: vec![0.0; 2 * nb],
+            pos: vec![0; nb],
+        })
     }
 
-    /// Number of stored entries of L + U.
+    /// Number of stored (scalar) entries of L + U.
     pub(super) fn nnz(&self) -> usize {
-        self.col_idx.len()
+        4 * self.col.len()
     }
 
-    /// The CSR pattern (row pointers, column indices).
-    pub(super) fn pattern(&self) -> (&[usize], &[u32]) {
-        (&self.row_ptr, &self.col_idx)
+    /// The block pattern: block row pointers and block columns.
+    pub(super) fn blocks(&self) -> (&[usize], &[u32]) {
+        (&self.ptr, &self.col)
     }
 
-    /// Value position of entry (r, c), if it is in the pattern.
+    /// The scalar CSR pattern (row pointers, column indices), in the order of the values.
+    pub(super) fn pattern(&self) -> (Vec<usize>, Vec<usize>) {
+        let mut rp = Vec::with_capacity(2 * self.diag.len() + 1);
+        rp.push(0);
+        let mut ci = Vec::with_capacity(self.nnz());
+        for b in 0..self.diag.len() {
+            for _ in 0..2 {
+                for &j in &self.col[self.ptr[b]..self.ptr[b + 1]] {
+                    ci.extend([2 * j as usize, 2 * j as usize + 1]);
+                }
+                rp.push(ci.len());
+            }
+        }
+        (rp, ci)
+    }
+
+    /// Value position of scalar entry (r, c), if it is in the pattern.
     pub(super) fn slot(&self, r: usize, c: usize) -> Option<usize> {
-        let (s, e) = (self.row_ptr[r], self.row_ptr[r + 1]);
-        let c = u32::try_from(c).ok()?;
-        self.col_idx[s..e].binary_search(&c).ok().map(|p| s + p)
+        let b = r / 2;
+        let (s, e) = (*self.ptr.get(b)?, self.ptr[b + 1]);
+        let j = u32::try_from(c / 2).ok()?;
+        let q = self.col[s..e].binary_search(&j).ok()?;
+        Some(4 * s + (r % 2) * 2 * (e - s) + 2 * q + c % 2)
+    }
+
+    /// Value position of the diagonal entry of scalar row `r`.
+    pub(super) fn diag_slot(&self, r: usize) -> usize {
+        let b = r / 2;
+        let (s, e) = (self.ptr[b], self.ptr[b + 1]);
+        4 * s + (r % 2) * (2 * (e - s) + 1) + 2 * (self.diag[b] - s)
     }
 
     /// Factors the matrix whose values (on this pattern, zero at fill positions) are `a`.
@@ -160,158 +130,118 @@ impl StaticLu {
         &mut self.val
     }
 
-    /// Factors the matrix held in [`StaticLu::values_mut`] in place. Errors with the row
-    /// of a rejected pivot or multiplier (the values are then spoilt).
+    /// Factors the matrix held in [`StaticLu::values_mut`] in place. Errors with the
+    /// (scalar) row of a rejected pivot or multiplier (the values are then spoilt).
+    #[inline(never)]
     pub(super) fn factor_in_place(&mut self) -> Result<(), usize> {
-        let mut i = 0;
-        while i < self.diag.len() {
-            if self.twin[i] {
-                self.factor_rows::<2>(i)?;
-                i += 2;
-            } else {
-                self.factor_rows::<1>(i)?;
-                i += 1;
-            }
+        for b in 0..self.diag.len() {
+            self.factor_block_row(b).map_err(|h| 2 * b + h)?;
         }
         Ok(())
     }
 
-    /// Eliminates rows i..i + R (R = 2 for twin rows, which share their columns) with the
-    /// final rows above them, in place through `pos`: one scatter of positions, and each
-    /// loaded U entry updates every row. The arithmetic is row i's and row i + 1's own,
-    /// in the order of a row-by-row elimination.
-    fn factor_rows<const R: usize>(&mut self, i: usize) -> Result<(), usize> {
-        let (start, len) = (self.row_ptr[i], self.row_ptr[i + 1] - self.row_ptr[i]);
-        let vals: [&[f64]; R] = std::array::from_fn(|r| {
-            let at = start + r * len;
-            &self.val[at..at + len]
-        });
-        let mut row_max = [0.0f64; R];
-        for (q, &c) in self.col_idx[start..start + len].iter().enumerate() {
-            self.pos[c as usize] = q as u32;
-            for (row, m) in vals.iter().zip(&mut row_max) {
-                // Not `f64::max`: its NaN handling costs; a NaN never compares greater.
-                if row[q].abs() > *m {
-                    *m = row[q].abs();
-                }
-            }
+    /// Eliminates block row `b` with the final block rows above it, in place through
+    /// `pos`; errors with the row (0 or 1) of the block that failed.
+    fn factor_block_row(&mut self, b: usize) -> Result<(), usize> {
+        let (s, e) = (self.ptr[b], self.ptr[b + 1]);
+        let len = e - s;
+        let cols = &self.col[s..e];
+        for (q, &j) in cols.iter().enumerate() {
+            // In range: a row has at most nb blocks, which fits u32.
+            self.pos[j as usize] = q as u32;
         }
-        let n_low = self.diag[i] - start;
-        let (e, rest) = self.split_at(start);
-        let mut rows: [&mut [f64]; R] = split_rows(&mut rest[..R * len], len);
-        let cols = &e.ci[start..start + len];
-        let mut q = 0;
-        while q < n_low {
-            let k = cols[q] as usize;
-            if e.twin[k] && q + 1 < n_low && cols[q + 1] as usize == k + 1 {
-                e.by_pivot_pair(k, &mut rows, q).ok_or(i)?;
-                q += 2;
-            } else {
-                e.by_pivot(k, e.inv[k], &mut rows, q).ok_or(i)?;
-                q += 1;
-            }
-        }
-        let inv_i = accept_pivot(rows[0][n_low], row_max[0]).ok_or(i)?;
-        if R == 2 {
-            // Row i + 1 has column i left in its lower part: row i, now final.
-            let (e, rest) = self.split_at(start + len);
-            let mut second = [&mut rest[..len]];
-            e.by_pivot(i, inv_i, &mut second, n_low).ok_or(i + 1)?;
-            let inv_next = accept_pivot(second[0][n_low + 1], row_max[1]).ok_or(i + 1)?;
-            self.inv_pivot[i + 1] = inv_next;
-        }
-        self.inv_pivot[i] = inv_i;
-        Ok(())
-    }
-
-    /// The final rows before value position `at`, to eliminate with, and the values from
-    /// `at` on.
-    fn split_at(&mut self, at: usize) -> (Elim<'_>, &mut [f64]) {
-        let (done, rest) = self.val.split_at_mut(at);
-        let e = Elim {
-            rp: &self.row_ptr,
-            ci: &self.col_idx,
-            dg: &self.diag,
+        let (done, rest) = self.val.split_at_mut(4 * s);
+        let (r0, r1) = rest[..4 * len].split_at_mut(2 * len);
+        let row_max = [abs_max(r0), abs_max(r1)];
+        let n_low = self.diag[b] - s;
+        let pivots = Pivots {
+            ptr: &self.ptr,
+            col: &self.col,
+            diag: &self.diag,
             done,
-            pos: &self.pos,
             inv: &self.inv_pivot,
-            twin: &self.twin,
+            pos: &self.pos,
         };
-        (e, rest)
+        for (q, &k) in cols[..n_low].iter().enumerate() {
+            pivots.eliminate(k as usize, q, r0, r1)?;
+        }
+        // The diagonal block: its second row is eliminated with its first.
+        let d = 2 * n_low;
+        let inv0 = accept_pivot(r0[d], row_max[0]).ok_or(0usize)?;
+        let l = multiplier(r1[d], inv0).ok_or(1usize)?;
+        r1[d] = l;
+        for (x, &u) in r1[d + 1..].iter_mut().zip(&r0[d + 1..]) {
+            *x -= l * u;
+        }
+        let inv1 = accept_pivot(r1[d + 1], row_max[1]).ok_or(1usize)?;
+        self.inv_pivot[2 * b] = inv0;
+        self.inv_pivot[2 * b + 1] = inv1;
+        Ok(())
     }
 
     /// Solves L·U·x = b in place (after a successful [`StaticLu::factor_in_place`]).
-    pub(super) fn solve(&self, b: &mut [f64]) {
-        let (rp, ci, dg, val) = (&self.row_ptr, &self.col_idx, &self.diag, &self.val);
-        let n = dg.len();
-        assert_eq!(b.len(), n);
-        // The b entry of column c; every column of the pattern is below its order n.
-        let at = |b: &[f64], c: u32| {
-            debug_assert!((c as usize) < n);
-            // SAFETY: c < n = b.len().
-            unsafe { *b.get_unchecked(c as usize) }
+    #[inline(never)]
+    pub(super) fn solve(&self, x: &mut [f64]) {
+        let nb = self.diag.len();
+        assert_eq!(x.len(), 2 * nb);
+        // The pair of unknowns of block column j; every block column is below nb.
+        let pair = |x: &[f64], j: u32| {
+            debug_assert!((j as usize) < nb);
+            // SAFETY: 2j + 1 < 2nb = x.len().
+            unsafe {
+                let p = 2 * j as usize;
+                (*x.get_unchecked(p), *x.get_unchecked(p + 1))
+            }
         };
-        // Twin rows share their lower columns but the last of the second row's (column
-        // i): one pass for both, each sum in the order of its own row.
-        let mut i = 0;
-        while i < n {
-            let (a, nl) = (rp[i], dg[i] - rp[i]);
-            let cols = &ci[a..a + nl];
-            if self.twin[i] {
-                let (r0, r1) = (&val[a..a + nl], &val[rp[i + 1]..rp[i + 1] + nl]);
-                let (mut s0, mut s1) = (b[i], b[i + 1]);
-                for ((&c, &v0), &v1) in cols.iter().zip(r0).zip(r1) {
-                    let x = at(b, c);
-                    s0 -= v0 * x;
-                    s1 -= v1 * x;
-                }
-                b[i] = s0;
-                b[i + 1] = s1 - val[rp[i + 1] + nl] * s0;
-                i += 2;
-            } else {
-                let mut s = b[i];
-                for (&v, &c) in val[a..a + nl].iter().zip(cols) {
-                    s -= v * at(b, c);
-                }
-                b[i] = s;
-                i += 1;
+        for b in 0..nb {
+            let s = self.ptr[b];
+            let (r0, r1) = self.rows(b);
+            let n_low = self.diag[b] - s;
+            let (mut s0, mut s1) = (x[2 * b], x[2 * b + 1]);
+            let low = r0[..2 * n_low].chunks_exact(2).zip(r1.chunks_exact(2));
+            for (&j, (v0, v1)) in self.col[s..s + n_low].iter().zip(low) {
+                let (xa, xb) = pair(x, j);
+                s0 = s0 - v0[0] * xa - v0[1] * xb;
+                s1 = s1 - v1[0] * xa - v1[1] * xb;
             }
+            x[2 * b] = s0;
+            x[2 * b + 1] = s1 - r1[2 * n_low] * s0;
         }
-        // Backwards, twin rows again in one pass over the columns past both (the first
-        // row's term in column i + 1 is taken last, once that unknown is known).
-        let mut end = n;
-        while end > 0 {
-            let i = end - 1;
-            if i > 0 && self.twin[i - 1] {
-                let u1 = dg[i] + 1..rp[i + 1];
-                let u0 = dg[i - 1] + 2..rp[i];
-                let (mut s0, mut s1) = (b[i - 1], b[i]);
-                for ((&c, &v0), &v1) in ci[u1.clone()].iter().zip(&val[u0]).zip(&val[u1]) {
-                    let x = at(b, c);
-                    s0 -= v0 * x;
-                    s1 -= v1 * x;
-                }
-                let x1 = s1 / val[dg[i]];
-                b[i] = x1;
-                b[i - 1] = (s0 - val[dg[i - 1] + 1] * x1) / val[dg[i - 1]];
-                end -= 2;
-            } else {
-                let mut s = b[i];
-                let u = dg[i] + 1..rp[i + 1];
-                for (&v, &c) in val[u.clone()].iter().zip(&ci[u]) {
-                    s -= v * at(b, c);
-                }
-                b[i] = s / val[dg[i]];
-                end -= 1;
+        for b in (0..nb).rev() {
+            let (s, e) = (self.ptr[b], self.ptr[b + 1]);
+            let (r0, r1) = self.rows(b);
+            let dq = self.diag[b] - s;
+            let d = 2 * dq;
+            let (mut s0, mut s1) = (x[2 * b], x[2 * b + 1]);
+            let up = r0[d + 2..].chunks_exact(2).zip(r1[d + 2..].chunks_exact(2));
+            for (&j, (u0, u1)) in self.col[s + dq + 1..e].iter().zip(up) {
+                let (xa, xb) = pair(x, j);
+                s0 = s0 - u0[0] * xa - u0[1] * xb;
+                s1 = s1 - u1[0] * xa - u1[1] * xb;
             }
+            let x1 = s1 / r1[d + 1];
+            x[2 * b + 1] = x1;
+            x[2 * b] = (s0 - r0[d + 1] * x1) / r0[d];
         }
+    }
+
+    /// The two rows of values of block row `b`.
+    fn rows(&self, b: usize) -> (&[f64], &[f64]) {
+        let (s, e) = (self.ptr[b], self.ptr[b + 1]);
+        self.val[4 * s..4 * e].split_at(2 * (e - s))
     }
 }
 
-/// `R` consecutive rows of `len` entries each.
-fn split_rows<const R: usize>(vals: &mut [f64], len: usize) -> [&mut [f64]; R] {
-    let mut it = vals.chunks_exact_mut(len);
-    std::array::from_fn(|_| it.next().unwrap_or_default())
+/// The largest |entry| of a row. Not `f64::max`: its NaN handling costs; a NaN never
+/// compares greater.
+fn abs_max(row: &[f64]) -> f64 {
+    let mut m = 0.0f64;
+    for &x in row {
+        if x.abs() > m {
+            m = x.abs();
+        }
+    }
+    m
 }
 
 /// The reciprocal of a pivot that is finite and not small against its row.
@@ -325,174 +255,66 @@ fn multiplier(a: f64, inv_pivot: f64) -> Option<f64> {
     (!l.is_nan() && l.abs() <= MAX_MULTIPLIER).then_some(l)
 }
 
-/// The final rows above the rows being eliminated, and the scatter of their columns.
-#[derive(Clone, Copy)]
-struct Elim<'a> {
-    rp: &'a [usize],
-    ci: &'a [u32],
-    dg: &'a [usize],
+/// The final block rows above the block row being eliminated, and the scatter of its
+/// columns.
+struct Pivots<'a> {
+    ptr: &'a [usize],
+    col: &'a [u32],
+    diag: &'a [usize],
     done: &'a [f64],
-    pos: &'a [u32],
     inv: &'a [f64],
-    twin: &'a [bool],
+    pos: &'a [u32],
 }
 
-impl Elim<'_> {
-    /// Where column `c` of a pivot row's U part sits in the row being eliminated.
-    ///
-    /// The symbolic pass makes every column of U(k, ·), for k in a row's lower pattern, a
-    /// column of that row (the pattern is closed under fill), so `pos` holds its position,
-    /// set for this row: indexing without bounds checks keeps the elimination's inner
-    /// loops to their loads, products and stores.
-    #[inline(always)]
-    fn at(&self, c: u32, row_len: usize) -> usize {
-        debug_assert!((c as usize) < self.pos.len());
-        // SAFETY: `c` is a column of the pattern, less than its order, `pos.len()`.
-        let p = unsafe { *self.pos.get_unchecked(c as usize) } as usize;
-        debug_assert!(p < row_len);
-        p
-    }
-
-    /// Subtracts `l` times U(k, ·) from `u_from` on (the first U entry is column k + 1).
-    fn sub_row(&self, k: usize, u_from: usize, l: f64, row: &mut [f64]) {
-        let u = self.dg[k] + 1 + u_from..self.rp[k + 1];
-        let len = row.len();
-        for (&c, &ukc) in self.ci[u.clone()].iter().zip(&self.done[u]) {
-            let p = self.at(c, len);
-            // SAFETY: `p < row.len()` ([`Elim::at`]).
-            unsafe { *row.get_unchecked_mut(p) -= l * ukc };
-        }
-    }
-
-    /// Eliminates column k (lower position q) of each row with pivot row k, whose
-    /// reciprocal pivot is `inv_k`.
-    fn by_pivot<const R: usize>(
-        &self,
-        k: usize,
-        inv_k: f64,
-        rows: &mut [&mut [f64]; R],
-        q: usize,
-    ) -> Option<()> {
-        let mut l = [0.0; R];
-        for (row, l) in rows.iter_mut().zip(&mut l) {
-            *l = multiplier(row[q], inv_k)?;
-            row[q] = *l;
-        }
-        if l.contains(&0.0) {
-            for (row, &l) in rows.iter_mut().zip(&l).filter(|(_, &l)| l != 0.0) {
-                self.sub_row(k, 0, l, row);
-            }
-            return Some(());
-        }
-        let u = self.dg[k] + 1..self.rp[k + 1];
-        let len = rows[0].len();
-        for (&c, &ukc) in self.ci[u.clone()].iter().zip(&self.done[u]) {
-            let p = self.at(c, len);
-            for (row, &l) in rows.iter_mut().zip(&l) {
-                // SAFETY: `p < len`, the length of every row ([`Elim::at`]).
-                unsafe { *row.get_unchecked_mut(p) -= l * ukc };
+impl Pivots<'_> {
+    /// Eliminates the lower block at position `q` of rows `r0`, `r1` with pivot block row
+    /// `k`: the block becomes L's, and L(·, k)·U(k, ·) is subtracted past it. Errors with
+    /// the row of a rejected multiplier.
+    fn eliminate(&self, k: usize, q: usize, r0: &mut [f64], r1: &mut [f64]) -> Result<(), usize> {
+        let (s, e) = (self.ptr[k], self.ptr[k + 1]);
+        let len = e - s;
+        let dq = self.diag[k] - s;
+        let (u0, u1) = self.done[4 * s..4 * e].split_at(2 * len);
+        let inv = [self.inv[2 * k], self.inv[2 * k + 1]];
+        let u01 = u0[2 * dq + 1];
+        let l0 = lower(r0, q, inv, u01).ok_or(0usize)?;
+        let l1 = lower(r1, q, inv, u01).ok_or(1usize)?;
+        let u = u0[2 * dq + 2..]
+            .chunks_exact(2)
+            .zip(u1[2 * dq + 2..].chunks_exact(2));
+        let row_len = r0.len();
+        let (r0, r1) = (r0.as_mut_ptr(), r1.as_mut_ptr());
+        for (&j, (x0, x1)) in self.col[s + dq + 1..e].iter().zip(u) {
+            debug_assert!((j as usize) < self.pos.len());
+            // SAFETY: `j` is a block column, below the order, `pos.len()`.
+            let p = 2 * unsafe { *self.pos.get_unchecked(j as usize) } as usize;
+            // The symbolic pass makes every block column of U(k, ·) a column of this row
+            // (the pattern is closed under fill), so `pos` holds its position, set for
+            // this row: indexing without bounds checks keeps the loop to its loads,
+            // products and stores.
+            debug_assert!(p + 1 < row_len);
+            let (x0a, x0b, x1a, x1b) = (x0[0], x0[1], x1[0], x1[1]);
+            // SAFETY: p + 1 < row_len, the length of both rows, which do not overlap.
+            unsafe {
+                *r0.add(p) = *r0.add(p) - l0[0] * x0a - l0[1] * x1a;
+                *r0.add(p + 1) = *r0.add(p + 1) - l0[0] * x0b - l0[1] * x1b;
+                *r1.add(p) = *r1.add(p) - l1[0] * x0a - l1[1] * x1a;
+                *r1.add(p + 1) = *r1.add(p + 1) - l1[0] * x0b - l1[1] * x1b;
             }
         }
-        Some(())
-    }
-
-    /// Eliminates columns k and k + 1 (lower positions q, q + 1) of each row with the
-    /// twin pivot rows k and k + 1, whose U parts past column k + 1 share their columns.
-    fn by_pivot_pair<const R: usize>(
-        &self,
-        k: usize,
-        rows: &mut [&mut [f64]; R],
-        q: usize,
-    ) -> Option<()> {
-        let (mut l0, mut l1) = ([0.0; R], [0.0; R]);
-        let u01 = self.done[self.dg[k] + 1];
-        for ((row, l0), l1) in rows.iter_mut().zip(&mut l0).zip(&mut l1) {
-            *l0 = multiplier(row[q], self.inv[k])?;
-            row[q] = *l0;
-            if *l0 != 0.0 {
-                row[q + 1] -= *l0 * u01;
-            }
-            *l1 = multiplier(row[q + 1], self.inv[k + 1])?;
-            row[q + 1] = *l1;
-        }
-        if l0.contains(&0.0) || l1.contains(&0.0) {
-            for ((row, &l0), &l1) in rows.iter_mut().zip(&l0).zip(&l1) {
-                if l0 != 0.0 {
-                    self.sub_row(k, 1, l0, row);
-                }
-                if l1 != 0.0 {
-                    self.sub_row(k + 1, 0, l1, row);
-                }
-            }
-            return Some(());
-        }
-        let (u0, u1) = (self.dg[k] + 2, self.dg[k + 1] + 1);
-        let m = self.rp[k + 2] - u1;
-        let cols = &self.ci[u1..u1 + m];
-        let (a0, a1) = (&self.done[u0..u0 + m], &self.done[u1..u1 + m]);
-        let len = rows[0].len();
-        for ((&c, &x0), &x1) in cols.iter().zip(a0).zip(a1) {
-            let p = self.at(c, len);
-            for ((row, &l0), &l1) in rows.iter_mut().zip(&l0).zip(&l1) {
-                // SAFETY: `p < len`, the length of every row ([`Elim::at`]).
-                let x = unsafe { row.get_unchecked_mut(p) };
-                *x = *x - l0 * x0 - l1 * x1;
-            }
-        }
-        Some(())
+        Ok(())
     }
 }
 
-/// For each row, whether it starts a pair of consecutive rows with the same columns
-/// (pairs do not overlap: a row is in at most one).
-#[cfg(test)]
-fn twin_rows(rp: &[usize], ci: &[u32]) -> Vec<bool> {
-    let n = rp.len() - 1;
-    let mut twin = vec![false; n];
-    let mut i = 0;
-    while i + 1 < n {
-        if ci[rp[i]..rp[i + 1]] == ci[rp[i + 1]..rp[i + 2]] {
-            twin[i] = true;
-            i += 2;
-        } else {
-            i += 1;
-        }
-    }
-    twin
-}
-
-/// For each row k, the columns i < k of the symmetrised pattern (CSR, may repeat).
-#[cfg(test)]
-fn lower_adjacency(n: usize, row_ptr: &[usize], col_idx: &[usize]) -> (Vec<usize>, Vec<usize>) {
-    let mut low: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for r in 0..n {
-        for &c in &col_idx[row_ptr[r]..row_ptr[r + 1]] {
-            if c != r {
-                low[r.max(c)].push(r.min(c));
-            }
-        }
-    }
-    let mut ptr = vec![0];
-    for row in &low {
-        ptr.push(ptr[ptr.len() - 1] + row.len());
-    }
-    (ptr, low.concat())
-}
-
-/// Entries of the expanded pattern of a block pattern with lower part (`l_ptr`, `l_idx`):
-/// each lower block (k, j) and its transpose hold size[k]·size[j] entries, and each
-/// diagonal block size[b]².
-fn expanded_len(size: &[u8], l_ptr: &[usize], l_idx: &[usize]) -> usize {
-    let mut len = 0;
-    for k in 0..size.len() {
-        let sk = usize::from(size[k]);
-        let low: usize = l_idx[l_ptr[k]..l_ptr[k + 1]]
-            .iter()
-            .map(|&j| usize::from(size[j]))
-            .sum();
-        len += sk * (2 * low + sk);
-    }
-    len
+/// The multipliers of a row's lower block (positions 2q, 2q + 1) with a pivot block
+/// whose reciprocal pivots are `inv` and whose U entry right of its first pivot is `u01`,
+/// written in place of the block.
+fn lower(row: &mut [f64], q: usize, inv: [f64; 2], u01: f64) -> Option<[f64; 2]> {
+    let l0 = multiplier(row[2 * q], inv[0])?;
+    let l1 = multiplier(row[2 * q + 1] - l0 * u01, inv[1])?;
+    row[2 * q] = l0;
+    row[2 * q + 1] = l1;
+    Some([l0, l1])
 }
 
 /// Row patterns of L (columns sorted): the reach of each row's lower entries in the
@@ -545,115 +367,182 @@ fn transpose(n: usize, l_ptr: &[usize], l_idx: &[usize]) -> (Vec<usize>, Vec<usi
     (u_ptr, u_idx)
 }
 
+/// The block pattern of L + U by the elimination game (eliminating block k joins all its
+/// later neighbours), as CSR with sorted columns: the plain reference the symbolic pass
+/// is tested against.
+#[cfg(test)]
+pub(super) fn filled_by_elimination(
+    low_ptr: &[usize],
+    low_idx: &[usize],
+) -> (Vec<usize>, Vec<u32>) {
+    use std::collections::BTreeSet;
+    let nb = low_ptr.len() - 1;
+    let mut adj: Vec<BTreeSet<usize>> = (0..nb).map(|b| BTreeSet::from([b])).collect();
+    for k in 0..nb {
+        for &j in &low_idx[low_ptr[k]..low_ptr[k + 1]] {
+            adj[k].insert(j);
+            adj[j].insert(k);
+        }
+    }
+    for k in 0..nb {
+        let later: Vec<usize> = adj[k].range(k + 1..).copied().collect();
+        for &a in &later {
+            adj[a].extend(later.iter().copied());
+        }
+    }
+    let mut ptr = vec![0];
+    let mut col = Vec::new();
+    for row in &adj {
+        col.extend(row.iter().map(|&j| j as u32));
+        ptr.push(col.len());
+    }
+    (ptr, col)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A = tridiagonal plus a corner coupling (fill in the last row/column), unsymmetric values.
-    fn example() -> (usize, Vec<Vec<(usize, f64)>>) {
-        let n = 6;
-        let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-        for i in 0..n {
-            rows[i].push((i, 4.0 + i as f64));
-            if i + 1 < n {
-                rows[i].push((i + 1, -1.0 - 0.1 * i as f64));
-                rows[i + 1].push((i, -0.5));
+    /// A 2×2-block test matrix on a block graph: every block dense with distinct,
+    /// unsymmetric values, except `padded` blocks, whose second row and column are the
+    /// identity's (a PV bus's |V|).
+    struct Example {
+        nb: usize,
+        low_ptr: Vec<usize>,
+        low_idx: Vec<usize>,
+        /// Scalar entries (row, column, value).
+        entries: Vec<(usize, usize, f64)>,
+    }
+
+    impl Example {
+        fn new(nb: usize, edges: &[(usize, usize)], padded: &[usize]) -> Self {
+            let mut low: Vec<Vec<usize>> = vec![Vec::new(); nb];
+            for &(a, b) in edges {
+                low[a.max(b)].push(a.min(b));
             }
-        }
-        rows[0].push((n - 1, 0.7));
-        rows[n - 1].push((0, -0.3));
-        (n, rows)
-    }
-
-    #[test]
-    fn solves_with_fill_against_dense_product() {
-        let (n, rows) = example();
-        let (rp, ci) = csr(&rows);
-        let mut lu = StaticLu::new(n, &rp, &ci).unwrap();
-        assert!(lu.nnz() > ci.len(), "the corner coupling must create fill");
-        let x_true: Vec<f64> = (0..n).map(|i| 1.0 + i as f64 * 0.25).collect();
-        assert_solves(&mut lu, &rows, &x_true);
-    }
-
-    /// Buses on a ring with a chord, PQ (two unknowns) or PV (one), like the Jacobian: the
-    /// twin-row elimination solves it and detects the pairs.
-    #[test]
-    fn twin_rows_solve_against_dense_product() {
-        let vars: [usize; 7] = [2, 2, 1, 2, 2, 1, 2];
-        let first: Vec<usize> = vars
-            .iter()
-            .scan(0, |acc, &v| {
-                *acc += v;
-                Some(*acc - v)
-            })
-            .collect();
-        let n: usize = vars.iter().sum();
-        let nb = vars.len();
-        let mut edges: Vec<(usize, usize)> = (0..nb).map(|b| (b, (b + 1) % nb)).collect();
-        edges.push((0, 3));
-        let mut rows: Vec<Vec<(usize, f64)>> = vec![Vec::new(); n];
-        let mut add = |a: usize, b: usize, scale: f64| {
-            for r in first[a]..first[a] + vars[a] {
-                for c in first[b]..first[b] + vars[b] {
-                    rows[r].push((c, scale * (1.0 + 0.1 * r as f64 - 0.05 * c as f64)));
+            let low_ptr = std::iter::once(0)
+                .chain(low.iter().scan(0, |n, row| {
+                    *n += row.len();
+                    Some(*n)
+                }))
+                .collect();
+            let low_idx = low.concat();
+            let mut entries = Vec::new();
+            let mut block = |a: usize, b: usize, scale: f64| {
+                for (h, g) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                    let (r, c) = (2 * a + h, 2 * b + g);
+                    if (h == 1 && padded.contains(&a)) || (g == 1 && padded.contains(&b)) {
+                        continue;
+                    }
+                    entries.push((r, c, scale * (1.0 + 0.1 * r as f64 - 0.05 * c as f64)));
                 }
+            };
+            for b in 0..nb {
+                block(b, b, 2.0);
             }
-        };
-        for b in 0..nb {
-            add(b, b, 2.0);
+            for &(a, b) in edges {
+                block(a, b, -1.0);
+                block(b, a, -0.7);
+            }
+            for r in 0..2 * nb {
+                let pad = r % 2 == 1 && padded.contains(&(r / 2));
+                entries.push((r, r, if pad { 1.0 } else { 20.0 }));
+            }
+            Example {
+                nb,
+                low_ptr,
+                low_idx,
+                entries,
+            }
         }
-        for &(a, b) in &edges {
-            add(a, b, -1.0);
-            add(b, a, -0.7);
-        }
-        for (r, row) in rows.iter_mut().enumerate() {
-            row.push((r, 20.0));
-        }
-        let (rp, ci) = csr(&rows);
-        let mut lu = StaticLu::new(n, &rp, &ci).unwrap();
-        assert!(lu.twin.iter().filter(|&&t| t).count() >= 4, "{:?}", lu.twin);
-        let x_true: Vec<f64> = (0..n).map(|i| 0.5 + i as f64 * 0.3).collect();
-        assert_solves(&mut lu, &rows, &x_true);
-    }
 
-    /// The CSR pattern of `rows` of (column, value).
-    fn csr(rows: &[Vec<(usize, f64)>]) -> (Vec<usize>, Vec<usize>) {
-        let mut rp = vec![0];
-        let mut ci = Vec::new();
-        for r in rows {
-            ci.extend(r.iter().map(|e| e.0));
-            rp.push(ci.len());
-        }
-        (rp, ci)
-    }
-
-    /// Factors `rows` on `lu`'s pattern and checks that it solves `A·x = A·x_true`.
-    fn assert_solves(lu: &mut StaticLu, rows: &[Vec<(usize, f64)>], x_true: &[f64]) {
-        let mut a = vec![0.0; lu.nnz()];
-        for (r, row) in rows.iter().enumerate() {
-            for &(c, v) in row {
+        /// Factors the matrix on its symbolic LU and checks that it solves A·x = A·x_true,
+        /// with x = 0 on padded unknowns.
+        fn assert_solves(&self) -> StaticLu {
+            let mut lu = StaticLu::of_blocks(&self.low_ptr, &self.low_idx).unwrap();
+            let mut a = vec![0.0; lu.nnz()];
+            for &(r, c, v) in &self.entries {
                 a[lu.slot(r, c).unwrap()] += v;
             }
+            lu.factor(&a).unwrap();
+            let n = 2 * self.nb;
+            let pad: Vec<bool> = (0..n)
+                .map(|r| r % 2 == 1 && !self.entries.iter().any(|e| e.0 == r && e.1 != r))
+                .collect();
+            let x_true: Vec<f64> = (0..n)
+                .map(|i| if pad[i] { 0.0 } else { 0.5 + i as f64 * 0.3 })
+                .collect();
+            let mut x = vec![0.0; n];
+            for &(r, c, v) in &self.entries {
+                x[r] += v * x_true[c];
+            }
+            lu.solve(&mut x);
+            for (i, (x, t)) in x.iter().zip(&x_true).enumerate() {
+                assert!((x - t).abs() < 1e-12, "unknown {i}: {x} vs {t}");
+            }
+            lu
         }
-        lu.factor(&a).unwrap();
-        let mut b: Vec<f64> = rows
-            .iter()
-            .map(|row| row.iter().map(|&(c, v)| v * x_true[c]).sum())
-            .collect();
-        lu.solve(&mut b);
-        for (x, t) in b.iter().zip(x_true) {
-            assert!((x - t).abs() < 1e-12, "{x} vs {t}");
+    }
+
+    /// A chain of blocks with a corner coupling, which fills the last block row and column.
+    #[test]
+    fn solves_with_fill_against_dense_product() {
+        let edges: Vec<(usize, usize)> = (0..5).map(|b| (b, b + 1)).chain([(0, 5)]).collect();
+        let ex = Example::new(6, &edges, &[]);
+        let lu = ex.assert_solves();
+        assert!(lu.nnz() > 4 * (6 + 2 * edges.len()), "the corner must fill");
+    }
+
+    /// Buses on a ring with a chord, some PV (padded): the factors solve the system and
+    /// leave the padded unknowns at zero.
+    #[test]
+    fn padded_blocks_solve_against_dense_product() {
+        let mut edges: Vec<(usize, usize)> = (0..7).map(|b| (b, (b + 1) % 7)).collect();
+        edges.push((0, 3));
+        Example::new(7, &edges, &[2, 5]).assert_solves();
+        Example::new(7, &edges, &[0, 1, 6]).assert_solves();
+    }
+
+    /// The symbolic pass finds the fill of the elimination game, on graphs with and
+    /// without fill, and its scalar pattern is the blocks' expansion.
+    #[test]
+    fn symbolic_equals_elimination_game() {
+        let mut state = 12345u64;
+        let mut next = |m: usize| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as usize % m
+        };
+        for nb in [1, 2, 5, 17, 40] {
+            let edges: Vec<(usize, usize)> = (0..2 * nb)
+                .map(|_| (next(nb), next(nb)))
+                .filter(|(a, b)| a != b)
+                .collect();
+            let ex = Example::new(nb, &edges, &[]);
+            let lu = StaticLu::of_blocks(&ex.low_ptr, &ex.low_idx).unwrap();
+            let (ptr, col) = filled_by_elimination(&ex.low_ptr, &ex.low_idx);
+            assert_eq!(lu.blocks(), (&ptr[..], &col[..]), "{nb} blocks");
+            let (rp, ci) = lu.pattern();
+            for r in 0..2 * nb {
+                for (p, &c) in ci.iter().enumerate().take(rp[r + 1]).skip(rp[r]) {
+                    assert_eq!(lu.slot(r, c), Some(p));
+                }
+                assert_eq!(ci[lu.diag_slot(r)], r);
+            }
         }
     }
 
     #[test]
     fn zero_pivot_is_rejected() {
-        let rp = [0, 2, 4];
-        let ci = [0, 1, 0, 1];
-        let mut lu = StaticLu::new(2, &rp, &ci).unwrap();
+        let mut lu = StaticLu::of_blocks(&[0, 0, 1], &[0]).unwrap();
         let mut a = vec![0.0; lu.nnz()];
-        a[lu.slot(0, 1).unwrap()] = 1.0;
-        a[lu.slot(1, 0).unwrap()] = 1.0;
-        assert_eq!(lu.factor(&a), Err(0));
+        for r in 0..4 {
+            a[lu.diag_slot(r)] = 1.0;
+        }
+        a[lu.diag_slot(2)] = 0.0;
+        assert_eq!(lu.factor(&a), Err(2));
+        a[lu.diag_slot(2)] = 1.0;
+        assert_eq!(lu.factor(&a), Ok(()));
     }
 }
