@@ -46,9 +46,9 @@ pub fn solve_dc_with(case: &Case, ybus: &Ybus, topo: &Topology) -> Result<DcSolu
     let data = BusData::new(case, ybus, topo);
     let mut var = vec![usize::MAX; n];
     let mut nvar = 0;
-    for b in 0..n {
-        if matches!(data.role[b], BusRole::Pv | BusRole::Pq) {
-            var[b] = nvar;
+    for (v, role) in var.iter_mut().zip(&data.role) {
+        if matches!(role, BusRole::Pv | BusRole::Pq) {
+            *v = nvar;
             nvar += 1;
         }
     }
