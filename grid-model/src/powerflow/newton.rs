@@ -3,9 +3,9 @@
 //! Unknowns: the angle of every PV and PQ bus and the magnitude of every PQ bus;
 //! equations: the active mismatch at PV/PQ buses and the reactive mismatch at PQ buses.
 //! The sparse Jacobian has a fixed pattern per set of bus roles, with the variables
-//! numbered in AMD order of the bus graph. Its fill pattern is computed once; each
-//! iteration restamps the values in place and refactors without pivoting and without
-//! allocation (see `lu`). A rejected pivot switches that solve to faer's partially
+//! numbered in AMD order of the bus graph, one 2×2 block per bus. Its fill pattern is
+//! computed once; each iteration stamps each block row into the factors just before it
+//! is eliminated, without pivoting and without allocation (see `lu`). A rejected pivot switches that solve to faer's partially
 //! pivoted sparse LU; the Newton iterate converges to the same tolerance either way.
 
 mod lu;
@@ -362,16 +362,10 @@ struct NewtonSolver {
     /// Variable index of each bus's angle and magnitude (`NONE` when fixed).
     th: Vec<usize>,
     vv: Vec<usize>,
-    /// Per Ybus value position: positions (Pθ, Qθ, PV, QV) of the Jacobian's values on
-    /// the LU pattern (the LU's spare value past the pattern's for none), and its column.
-    map: Vec<[u32; 4]>,
+    /// Where the Jacobian's values go, by LU block row.
+    rows: JacobianRows,
+    /// The column of each Ybus value.
     col: Vec<u32>,
-    /// The LU pattern's positions that no Jacobian value takes (fill), zeroed before the
-    /// Jacobian is stamped into the factor's own values.
-    fill: Vec<u32>,
-    /// The diagonal positions of the padded rows (PV buses' |V|), set to 1 after the fill
-    /// is zeroed.
-    unit: Vec<u32>,
     lu: StaticLu,
     /// faer's partially pivoted LU, built when the static pivots are rejected.
     pivoting: Option<PivotingLu>,
@@ -546,10 +540,8 @@ impl Clone for NewtonSolver {
         NewtonSolver {
             th: self.th.clone(),
             vv: self.vv.clone(),
-            map: self.map.clone(),
+            rows: self.rows.clone(),
             col: self.col.clone(),
-            fill: self.fill.clone(),
-            unit: self.unit.clone(),
             lu: self.lu.clone(),
             pivoting: None,
             use_pivoting: self.use_pivoting,
@@ -593,24 +585,11 @@ impl NewtonSolver {
         let (ysym, _) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
         let lu = jacobian_lu(&th, ycp, yri)
-            .filter(|lu| u32::try_from(lu.nnz()).is_ok_and(|n| n < SLOT_NONE))
+            .filter(|lu| u32::try_from(lu.nnz().max(yri.len())).is_ok_and(|n| n < SLOT_NONE))
             .ok_or_else(|| {
                 GridError::InvalidCase(format!("{nvar} power-flow unknowns: too many"))
             })?;
-        let mut map = vec![[SLOT_NONE; 4]; yri.len()];
-        if !scatter_slots(&lu, ycp, yri, &th, &vv, &mut map) {
-            slot_by_search(&lu, ycp, yri, &th, &vv, &mut map);
-        }
-        let fill = fill_slots(lu.nnz(), &map);
-        let unit = (0..n)
-            .filter(|&b| th[b] != NONE && vv[b] == NONE)
-            // In range: below nnz, which fits u32.
-            .map(|b| lu.diag_slot(th[b] + 1) as u32)
-            .collect();
-        let spare = lu.nnz() as u32;
-        for slot in map.iter_mut().flatten().filter(|s| **s == SLOT_NONE) {
-            *slot = spare;
-        }
+        let rows = JacobianRows::new(&lu, ycp, yri, &th, &vv);
         let mut col = vec![0u32; yri.len()];
         for j in 0..n {
             // In range: fewer buses than LU entries, which fit u32.
@@ -619,10 +598,8 @@ impl NewtonSolver {
         Ok(NewtonSolver {
             th,
             vv,
-            map,
+            rows,
             col,
-            fill,
-            unit,
             lu,
             pivoting: None,
             use_pivoting: opts.pivoting,
@@ -635,30 +612,20 @@ impl NewtonSolver {
     }
 
     /// Stamps the Jacobian at the voltages `mismatch` left and solves J·x = F in place in
-    /// `self.f`: the static-pivot LU (stamped straight into its values, factored in
-    /// place), or faer's pivoting LU from the first rejected pivot on.
+    /// `self.f`: the static-pivot LU (each block row stamped straight into its values just
+    /// before it is eliminated), or faer's pivoting LU from the first rejected pivot on.
     fn solve_step(&mut self, net: Net, data: &BusData, vm: &[f64]) -> Result<(), GridError> {
         let stamp = Stamp {
-            th: &self.th,
-            map: &self.map,
-            col: &self.col,
+            rows: &self.rows,
+            yval: net.val,
+            sd: &data.sd,
+            vm,
             v: &self.v,
             i: &self.i,
             e: &self.e,
         };
-        let stamp_lu = |lu: &mut StaticLu| {
-            let jv = lu.values_mut();
-            for &p in &self.fill {
-                jv[p as usize] = 0.0;
-            }
-            for &p in &self.unit {
-                jv[p as usize] = 1.0;
-            }
-            stamp.write(net, data, vm, jv);
-        };
         if !self.use_pivoting {
-            stamp_lu(&mut self.lu);
-            if self.lu.factor_in_place().is_ok() {
+            if self.lu.factor_with(|b, jv| stamp.row(b, jv)).is_ok() {
                 self.lu.solve(&mut self.f);
                 return Ok(());
             }
@@ -670,8 +637,7 @@ impl NewtonSolver {
                 .pivoting
                 .insert(PivotingLu::new(&self.lu, self.supernodal)?),
         };
-        // The static LU's values (spoilt if it was factored) carry the spare value.
-        stamp_lu(&mut self.lu);
+        self.lu.assemble(|b, jv| stamp.row(b, jv));
         let jv = lu.values_mut();
         let n = jv.len();
         jv.copy_from_slice(&self.lu.values_mut()[..n]);
@@ -766,50 +732,164 @@ impl NewtonSolver {
     }
 }
 
-/// What the Jacobian is stamped from: the unknowns, the value positions and columns, and
-/// the bus voltages, currents and voltage directions of the last mismatch.
+/// What the Jacobian is stamped from: where its values go, the Ybus values, the demand
+/// coefficients, and the bus voltages, currents and voltage directions of the last
+/// mismatch.
 #[derive(Clone, Copy)]
 struct Stamp<'a> {
-    th: &'a [usize],
-    map: &'a [[u32; 4]],
-    col: &'a [u32],
+    rows: &'a JacobianRows,
+    yval: &'a [c64],
+    sd: &'a [[f64; 6]],
+    vm: &'a [f64],
     v: &'a [c64],
     i: &'a [c64],
     e: &'a [c64],
 }
 
 impl Stamp<'_> {
-    /// Writes the Jacobian's values into `jv` (the LU pattern's values and its spare; the
-    /// fill is left as it is). One pass over the Ybus values without a branch (a value that
-    /// belongs nowhere goes to the spare), then the diagonal terms.
-    fn write(self, net: Net, data: &BusData, vm: &[f64], jv: &mut [f64]) {
-        let yval = net.val;
-        let yri = net.ybus.matrix().symbolic().row_idx();
-        let jj = c64::new(0.0, 1.0);
-        for p in 0..yval.len() {
-            let [pt, qt, pv, qv] = self.map[p];
-            let (i, j) = (yri[p], self.col[p] as usize);
+    /// Writes the Jacobian's values of block row `b` into `jv` (the LU pattern's values,
+    /// zero in that row, and its spare): one pass over the Ybus row of its bus without a
+    /// branch (a value that belongs nowhere goes to the spare), then the diagonal terms and
+    /// the padded diagonal of a PV bus.
+    fn row(self, b: usize, jv: &mut [f64]) {
+        let rows = self.rows;
+        let i = rows.bus[b] as usize;
+        let vi = self.v[i];
+        for en in &rows.ent[rows.ptr[b]..rows.ptr[b + 1]] {
+            let j = en.j as usize;
+            let [pt, qt, pv, qv] = en.slot;
             // ∂S_i/∂|V_j| = V_i·conj(Y_ij·e_j), and ∂S_i/∂θ_j = −j·V_i·conj(Y_ij·V_j), which is
             // −j·|V_j| times the first (V_j = |V_j|·e_j).
-            let ds_dvm = self.v[i] * (yval[p] * self.e[j]).conj();
-            let vm_j = vm[j];
+            let ds_dvm = vi * (self.yval[en.y as usize] * self.e[j]).conj();
+            let vm_j = self.vm[j];
             jv[pt as usize] = vm_j * ds_dvm.im;
             jv[qt as usize] = -(vm_j * ds_dvm.re);
             jv[pv as usize] = ds_dvm.re;
             jv[qv as usize] = ds_dvm.im;
         }
         // Diagonal terms: current injection and voltage-dependent load.
-        for j in (0..self.v.len()).filter(|&j| self.th[j] != NONE) {
-            let [pt, qt, pv, qv] = self.map[net.ybus.diag_slot(j)];
-            let (vi, ii) = (self.v[j], self.i[j]);
-            let d_th = jj * vi * ii.conj();
-            let d = &data.sd[j];
-            let d_vm = ii.conj() * self.e[j]
-                + c64::new(d[2] + 2.0 * d[4] * vm[j], d[3] + 2.0 * d[5] * vm[j]);
-            jv[pt as usize] += d_th.re;
-            jv[qt as usize] += d_th.im;
-            jv[pv as usize] += d_vm.re;
-            jv[qv as usize] += d_vm.im;
+        let [pt, qt, pv, qv] = rows.ent[rows.diag[b] as usize].slot;
+        let ii = self.i[i];
+        let d_th = c64::new(0.0, 1.0) * vi * ii.conj();
+        let (d, vm) = (&self.sd[i], self.vm[i]);
+        let d_vm = ii.conj() * self.e[i] + c64::new(d[2] + 2.0 * d[4] * vm, d[3] + 2.0 * d[5] * vm);
+        jv[pt as usize] += d_th.re;
+        jv[qt as usize] += d_th.im;
+        jv[pv as usize] += d_vm.re;
+        jv[qv as usize] += d_vm.im;
+        jv[rows.unit[b] as usize] = 1.0;
+    }
+}
+
+/// The Jacobian's entries by LU block row: the Ybus entries of the row of its bus, and
+/// where their values go.
+#[derive(Debug, Clone)]
+struct JacobianRows {
+    /// The entries of block row b are `ent[ptr[b]..ptr[b + 1]]`.
+    ptr: Vec<usize>,
+    ent: Vec<Entry>,
+    /// The bus of each block row.
+    bus: Vec<u32>,
+    /// For each block row: its bus's diagonal entry (in `ent`), and the position of its
+    /// padded diagonal (a PV bus's |V|) or the spare.
+    diag: Vec<u32>,
+    unit: Vec<u32>,
+}
+
+/// A Ybus entry (i, j) and its Jacobian values.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry {
+    /// The position of Y_ij among the Ybus values.
+    y: u32,
+    j: u32,
+    /// Positions (Pθ, Qθ, PV, QV) of ∂S_i/∂θ_j and ∂S_i/∂|V_j| among the LU's values (the
+    /// LU's spare value past the pattern's for none).
+    slot: [u32; 4],
+}
+
+impl JacobianRows {
+    /// The entries of the Ybus pattern (`ycp`, `yri`) by row, columns ascending, with
+    /// their positions on the LU pattern, found through a scatter of each block row's
+    /// columns. Every Ybus entry between buses with unknowns has its block in the LU
+    /// (its pattern is the symmetrised Ybus's, and more).
+    fn new(lu: &StaticLu, ycp: &[usize], yri: &[usize], th: &[usize], vv: &[usize]) -> Self {
+        let n = th.len();
+        let (bp, bc) = lu.blocks();
+        let nb = bp.len() - 1;
+        // In range: positions and bus numbers are below the LU's or the Ybus's entry
+        // counts, which fit u32 (`NewtonSolver::new`).
+        let spare = lu.nnz() as u32;
+        let mut bus = vec![0u32; nb];
+        for i in (0..n).filter(|&i| th[i] != NONE) {
+            bus[th[i] / 2] = i as u32;
+        }
+        let mut ptr = vec![0usize; nb + 1];
+        for &i in yri.iter().filter(|&&i| th[i] != NONE) {
+            ptr[th[i] / 2 + 1] += 1;
+        }
+        for r in 0..nb {
+            ptr[r + 1] += ptr[r];
+        }
+        let mut next = ptr.clone();
+        let none = Entry {
+            y: 0,
+            j: 0,
+            slot: [spare; 4],
+        };
+        let mut ent = vec![none; ptr[nb]];
+        for j in 0..n {
+            for (p, &i) in yri.iter().enumerate().take(ycp[j + 1]).skip(ycp[j]) {
+                if th[i] != NONE {
+                    let r = th[i] / 2;
+                    ent[next[r]] = Entry {
+                        y: p as u32,
+                        j: j as u32,
+                        ..none
+                    };
+                    next[r] += 1;
+                }
+            }
+        }
+        // at[J]: the offset of block column J in the rows of the block row. Left stale for
+        // the next row: every block read is in its rows.
+        let mut at = vec![0u32; nb];
+        let mut diag = vec![0u32; nb];
+        let mut unit = vec![spare; nb];
+        for r in 0..nb {
+            let (s, e) = (bp[r], bp[r + 1]);
+            for (o, &c) in bc[s..e].iter().enumerate() {
+                at[c as usize] = 2 * o as u32;
+            }
+            let i = bus[r] as usize;
+            let p_row = Some(4 * s as u32);
+            let q_row = (vv[i] != NONE).then_some(4 * s as u32 + 2 * (e - s) as u32);
+            // Unknown c is column c % 2 of block column c / 2.
+            let slot = |row: Option<u32>, c: usize| match row {
+                Some(row) if c != NONE => row + at[c / 2] + (c % 2) as u32,
+                _ => spare,
+            };
+            for (k, en) in ent.iter_mut().enumerate().take(ptr[r + 1]).skip(ptr[r]) {
+                let j = en.j as usize;
+                if j == i {
+                    diag[r] = k as u32;
+                }
+                en.slot = [
+                    slot(p_row, th[j]),
+                    slot(q_row, th[j]),
+                    slot(p_row, vv[j]),
+                    slot(q_row, vv[j]),
+                ];
+            }
+            if vv[i] == NONE {
+                unit[r] = lu.diag_slot(2 * r + 1) as u32;
+            }
+        }
+        JacobianRows {
+            ptr,
+            ent,
+            bus,
+            diag,
+            unit,
         }
     }
 }
@@ -868,89 +948,9 @@ fn lower_blocks(
     (ptr, idx)
 }
 
-/// Jacobian value positions (Pθ, Qθ, PV, QV) of every Ybus position, one LU row at a
-/// time through a scatter array. Returns `false` (map untouched) when the Ybus pattern is
-/// not structurally symmetric, which the row-wise walk needs.
-fn scatter_slots(
-    lu: &StaticLu,
-    ycp: &[usize],
-    yri: &[usize],
-    th: &[usize],
-    vv: &[usize],
-    map: &mut [[u32; 4]],
-) -> bool {
-    let n = th.len();
-    // tpos[q] for q = (j, i) in column i: the position of (i, j) in column j.
-    let mut cursor: Vec<usize> = ycp[..n].to_vec();
-    let mut tpos = vec![0usize; yri.len()];
-    for j in 0..n {
-        for (p, &i) in yri.iter().enumerate().take(ycp[j + 1]).skip(ycp[j]) {
-            let q = cursor[i];
-            if q >= ycp[i + 1] || yri[q] != j {
-                return false;
-            }
-            tpos[q] = p;
-            cursor[i] += 1;
-        }
-    }
-    let (bp, bc) = lu.blocks();
-    // at[J]: the offset of block column J in the rows of bus i (the block row th[i] / 2;
-    // its P and Q rows share their columns). Left stale for the next bus: every block
-    // read is in its rows.
-    let mut at = vec![0u32; bp.len() - 1];
-    for i in (0..n).filter(|&i| th[i] != NONE) {
-        let r = th[i] / 2;
-        let (s, e) = (bp[r], bp[r + 1]);
-        for (o, &j) in bc[s..e].iter().enumerate() {
-            // In range: the pattern has fewer than 2³² entries (`NewtonSolver::new`).
-            at[j as usize] = 2 * o as u32;
-        }
-        let p_row = 4 * s as u32;
-        let q_row = if vv[i] == NONE {
-            SLOT_NONE
-        } else {
-            p_row + 2 * (e - s) as u32
-        };
-        for q in ycp[i]..ycp[i + 1] {
-            let j = yri[q];
-            // Unknown c is column c % 2 of block column c / 2.
-            let slot = |row: u32, c: usize| {
-                if row == SLOT_NONE || c == NONE {
-                    SLOT_NONE
-                } else {
-                    row + at[c / 2] + (c % 2) as u32
-                }
-            };
-            map[tpos[q]] = [
-                slot(p_row, th[j]),
-                slot(q_row, th[j]),
-                slot(p_row, vv[j]),
-                slot(q_row, vv[j]),
-            ];
-        }
-    }
-    true
-}
-
-/// The LU pattern's positions (of `nnz`) that no Jacobian value in `map` takes.
-fn fill_slots(nnz: usize, map: &[[u32; 4]]) -> Vec<u32> {
-    // Without a branch per entry: `SLOT_NONE` marks a spare flag past the end, and every
-    // position is written to `fill`, which moves on only past a position not taken.
-    let mut taken = vec![false; nnz + 1];
-    for &p in map.iter().flatten() {
-        taken[(p as usize).min(nnz)] = true;
-    }
-    let mut fill = vec![0u32; nnz];
-    let mut len = 0;
-    for (p, &t) in taken[..nnz].iter().enumerate() {
-        fill[len.min(nnz - 1)] = p as u32;
-        len += usize::from(!t);
-    }
-    fill.truncate(len);
-    fill
-}
-
-/// [`scatter_slots`] by a binary search per entry, for any pattern.
+/// The Jacobian value positions (Pθ, Qθ, PV, QV) of every Ybus position, by a binary
+/// search per entry: the reference for [`JacobianRows::new`].
+#[cfg(test)]
 fn slot_by_search(
     lu: &StaticLu,
     ycp: &[usize],
@@ -1151,9 +1151,11 @@ mod tests {
         assert_eq!(all, (0..case.buses.len()).collect::<Vec<_>>());
     }
 
-    /// The row-wise scatter gives the Jacobian positions the binary search gives.
+    /// The row-wise scatter gives the Jacobian positions the binary search gives, for
+    /// every Ybus entry of a bus with unknowns, each once and in its bus's block row; the
+    /// padded diagonals are the PV buses'.
     #[test]
-    fn scattered_slots_equal_searched_slots() {
+    fn row_slots_equal_searched_slots() {
         let case = case("case300");
         let ybus = Ybus::new(&case).unwrap();
         let topo = Topology::new(&case);
@@ -1162,35 +1164,35 @@ mod tests {
         let solver = NewtonSolver::new(&ybus, &data.role, &order, &PfOptions::default()).unwrap();
         let (ysym, _) = ybus.matrix().parts();
         let (ycp, yri) = (ysym.col_ptr(), ysym.row_idx());
-        let mut scattered = vec![[SLOT_NONE; 4]; yri.len()];
-        assert!(scatter_slots(
-            &solver.lu,
-            ycp,
-            yri,
-            &solver.th,
-            &solver.vv,
-            &mut scattered
-        ));
+        let (th, vv) = (&solver.th, &solver.vv);
         let mut searched = vec![[SLOT_NONE; 4]; yri.len()];
-        slot_by_search(&solver.lu, ycp, yri, &solver.th, &solver.vv, &mut searched);
-        assert_eq!(scattered, searched);
-        // The solver keeps them, with the LU's spare value for none.
+        slot_by_search(&solver.lu, ycp, yri, th, vv, &mut searched);
         let spare = solver.lu.nnz() as u32;
-        let kept: Vec<[u32; 4]> = searched
-            .iter()
-            .map(|m| m.map(|p| if p == SLOT_NONE { spare } else { p }))
-            .collect();
-        assert_eq!(solver.map, kept);
-        // The Jacobian's positions and the fill share out the pattern.
-        let mut owner = vec![0u8; solver.lu.nnz()];
+        let rows = &solver.rows;
+        let mut seen = vec![false; yri.len()];
+        for r in 0..rows.bus.len() {
+            let i = rows.bus[r] as usize;
+            assert_eq!(th[i], 2 * r);
+            for en in &rows.ent[rows.ptr[r]..rows.ptr[r + 1]] {
+                let p = en.y as usize;
+                assert!(!seen[p] && yri[p] == i && solver.col[p] == en.j);
+                seen[p] = true;
+                let want = searched[p].map(|s| if s == SLOT_NONE { spare } else { s });
+                assert_eq!(en.slot, want);
+            }
+            assert_eq!(rows.ent[rows.diag[r] as usize].j as usize, i);
+            let pv = data.role[i] == BusRole::Pv;
+            let unit = solver.lu.diag_slot(2 * r + 1) as u32;
+            assert_eq!(rows.unit[r], if pv { unit } else { spare });
+        }
+        assert!((0..yri.len()).all(|p| seen[p] == (th[yri[p]] != NONE)));
+        // No two values share a position.
+        let mut owner = vec![false; solver.lu.nnz()];
         for &p in searched.iter().flatten().filter(|&&p| p != SLOT_NONE) {
-            owner[p as usize] += 1;
+            assert!(!owner[p as usize]);
+            owner[p as usize] = true;
         }
-        for &p in &solver.fill {
-            owner[p as usize] += 2;
-        }
-        assert!(owner.iter().all(|&o| o == 1 || o == 2), "{owner:?}");
-        assert!(owner.contains(&1) && owner.contains(&2));
+        assert!(owner.contains(&false), "the LU has fill");
     }
 
     /// The static-pivot LU keeps its pivots on case300 and lands on the same

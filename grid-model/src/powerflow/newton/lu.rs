@@ -100,6 +100,7 @@ impl StaticLu {
     }
 
     /// Value position of scalar entry (r, c), if it is in the pattern.
+    #[cfg(test)]
     pub(super) fn slot(&self, r: usize, c: usize) -> Option<usize> {
         let b = r / 2;
         let (s, e) = (*self.ptr.get(b)?, self.ptr[b + 1]);
@@ -119,25 +120,43 @@ impl StaticLu {
     /// Errors with the row of a rejected pivot or multiplier.
     #[cfg(test)]
     pub(super) fn factor(&mut self, a: &[f64]) -> Result<(), usize> {
-        self.val[..a.len()].copy_from_slice(a);
-        self.factor_in_place()
+        let ptr = self.ptr.clone();
+        self.factor_with(|b, val| {
+            let rows = 4 * ptr[b]..4 * ptr[b + 1];
+            val[rows.clone()].copy_from_slice(&a[rows]);
+        })
     }
 
-    /// The values on this pattern: the matrix's before [`StaticLu::factor_in_place`]
-    /// (zero at fill positions), L's and U's after; then one spare value, for writes that
-    /// belong nowhere (never read).
+    /// The values on this pattern: the matrix's after [`StaticLu::assemble`], L's and U's
+    /// after [`StaticLu::factor_with`]; then one spare value, for writes that belong
+    /// nowhere (never read).
     pub(super) fn values_mut(&mut self) -> &mut [f64] {
         &mut self.val
     }
 
-    /// Factors the matrix held in [`StaticLu::values_mut`] in place. Errors with the
-    /// (scalar) row of a rejected pivot or multiplier (the values are then spoilt).
+    /// Factors the matrix whose block rows `row` writes, in place: each block row's values
+    /// are zeroed, written by `row(b, values)` (into that row, or the spare value) and
+    /// eliminated while they are in cache. Errors with the (scalar) row of a rejected
+    /// pivot or multiplier (the values are then spoilt).
     #[inline(never)]
-    pub(super) fn factor_in_place(&mut self) -> Result<(), usize> {
+    pub(super) fn factor_with(
+        &mut self,
+        mut row: impl FnMut(usize, &mut [f64]),
+    ) -> Result<(), usize> {
         for b in 0..self.diag.len() {
+            self.val[4 * self.ptr[b]..4 * self.ptr[b + 1]].fill(0.0);
+            row(b, &mut self.val);
             self.factor_block_row(b).map_err(|h| 2 * b + h)?;
         }
         Ok(())
+    }
+
+    /// Writes the matrix's values as [`StaticLu::factor_with`] does, without factoring.
+    pub(super) fn assemble(&mut self, mut row: impl FnMut(usize, &mut [f64])) {
+        self.val.fill(0.0);
+        for b in 0..self.diag.len() {
+            row(b, &mut self.val);
+        }
     }
 
     /// Eliminates block row `b` with the final block rows above it, in place through
