@@ -614,11 +614,9 @@ impl NewtonSolver {
     /// Stamps the Jacobian at the voltages `mismatch` left and solves J·x = F in place in
     /// `self.f`: the static-pivot LU (each block row stamped straight into its values just
     /// before it is eliminated), or faer's pivoting LU from the first rejected pivot on.
-    fn solve_step(&mut self, net: Net, data: &BusData, vm: &[f64]) -> Result<(), GridError> {
+    fn solve_step(&mut self, vm: &[f64]) -> Result<(), GridError> {
         let stamp = Stamp {
             rows: &self.rows,
-            yval: net.val,
-            sd: &data.sd,
             vm,
             v: &self.v,
             i: &self.i,
@@ -701,6 +699,7 @@ impl NewtonSolver {
         opts: &PfOptions,
         iterations: &mut usize,
     ) -> Result<f64, GridError> {
+        self.rows.gather(net.val, &data.sd);
         let mut it = 0;
         loop {
             let (worst, at) = self.mismatch(net, data, q_fixed, vm, va);
@@ -714,7 +713,7 @@ impl NewtonSolver {
                     worst_bus: data.number.get(at).copied().unwrap_or(0),
                 });
             }
-            self.solve_step(net, data, vm)?;
+            self.solve_step(vm)?;
             if self.f.iter().any(|x| !x.is_finite()) {
                 return Err(singular("power-flow Jacobian"));
             }
@@ -732,14 +731,12 @@ impl NewtonSolver {
     }
 }
 
-/// What the Jacobian is stamped from: where its values go, the Ybus values, the demand
-/// coefficients, and the bus voltages, currents and voltage directions of the last
+/// What the Jacobian is stamped from: where its values go with the Ybus values and
+/// demand coefficients, and the bus voltages, currents and voltage directions of the last
 /// mismatch.
 #[derive(Clone, Copy)]
 struct Stamp<'a> {
     rows: &'a JacobianRows,
-    yval: &'a [c64],
-    sd: &'a [[f64; 6]],
     vm: &'a [f64],
     v: &'a [c64],
     i: &'a [c64],
@@ -755,12 +752,13 @@ impl Stamp<'_> {
         let rows = self.rows;
         let i = rows.bus[b] as usize;
         let vi = self.v[i];
-        for en in &rows.ent[rows.ptr[b]..rows.ptr[b + 1]] {
+        let k = rows.ptr[b]..rows.ptr[b + 1];
+        for (en, &y) in rows.ent[k.clone()].iter().zip(&rows.y[k]) {
             let j = en.j as usize;
             let [pt, qt, pv, qv] = en.slot;
             // ∂S_i/∂|V_j| = V_i·conj(Y_ij·e_j), and ∂S_i/∂θ_j = −j·V_i·conj(Y_ij·V_j), which is
             // −j·|V_j| times the first (V_j = |V_j|·e_j).
-            let ds_dvm = vi * (self.yval[en.y as usize] * self.e[j]).conj();
+            let ds_dvm = vi * (y * self.e[j]).conj();
             let vm_j = self.vm[j];
             jv[pt as usize] = vm_j * ds_dvm.im;
             jv[qt as usize] = -(vm_j * ds_dvm.re);
@@ -771,8 +769,8 @@ impl Stamp<'_> {
         let [pt, qt, pv, qv] = rows.ent[rows.diag[b] as usize].slot;
         let ii = self.i[i];
         let d_th = c64::new(0.0, 1.0) * vi * ii.conj();
-        let (d, vm) = (&self.sd[i], self.vm[i]);
-        let d_vm = ii.conj() * self.e[i] + c64::new(d[2] + 2.0 * d[4] * vm, d[3] + 2.0 * d[5] * vm);
+        let ([p1, p2, q1, q2], vm) = (rows.load[b], self.vm[i]);
+        let d_vm = ii.conj() * self.e[i] + c64::new(p1 + p2 * vm, q1 + q2 * vm);
         jv[pt as usize] += d_th.re;
         jv[qt as usize] += d_th.im;
         jv[pv as usize] += d_vm.re;
@@ -794,6 +792,11 @@ struct JacobianRows {
     /// padded diagonal (a PV bus's |V|) or the spare.
     diag: Vec<u32>,
     unit: Vec<u32>,
+    /// Gathered for each power flow ([`JacobianRows::gather`]): the Ybus value of each
+    /// entry, and the derivative coefficients of the block row's bus's demand,
+    /// ∂Sd/∂|V| = (p1 + p2·|V|) + j(q1 + q2·|V|), as [p1, p2, q1, q2].
+    y: Vec<c64>,
+    load: Vec<[f64; 4]>,
 }
 
 /// A Ybus entry (i, j) and its Jacobian values.
@@ -885,11 +888,25 @@ impl JacobianRows {
             }
         }
         JacobianRows {
+            y: vec![c64::new(0.0, 0.0); ent.len()],
+            load: vec![[0.0; 4]; nb],
             ptr,
             ent,
             bus,
             diag,
             unit,
+        }
+    }
+
+    /// Gathers the Ybus values (`yval`) and demand coefficients (`sd`, by bus) in the
+    /// order of the block rows, where [`Stamp::row`] reads them.
+    fn gather(&mut self, yval: &[c64], sd: &[[f64; 6]]) {
+        for (y, en) in self.y.iter_mut().zip(&self.ent) {
+            *y = yval[en.y as usize];
+        }
+        for (load, &i) in self.load.iter_mut().zip(&self.bus) {
+            let d = &sd[i as usize];
+            *load = [d[2], 2.0 * d[4], d[3], 2.0 * d[5]];
         }
     }
 }
