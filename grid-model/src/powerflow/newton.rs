@@ -372,6 +372,8 @@ struct NewtonSolver {
     use_pivoting: bool,
     supernodal: bool,
     f: Vec<f64>,
+    /// The forward substitution's result (scratch, then swapped with `f`).
+    y: Vec<f64>,
     /// Bus voltages, currents and voltage directions (e^jθ) of the last mismatch.
     v: Vec<c64>,
     i: Vec<c64>,
@@ -547,6 +549,7 @@ impl Clone for NewtonSolver {
             use_pivoting: self.use_pivoting,
             supernodal: self.supernodal,
             f: self.f.clone(),
+            y: self.y.clone(),
             v: self.v.clone(),
             i: self.i.clone(),
             e: self.e.clone(),
@@ -605,6 +608,7 @@ impl NewtonSolver {
             use_pivoting: opts.pivoting,
             supernodal: opts.supernodal,
             f: vec![0.0; nvar],
+            y: vec![0.0; nvar],
             v: vec![c64::new(0.0, 0.0); n],
             i: vec![c64::new(0.0, 0.0); n],
             e: vec![c64::new(0.0, 0.0); n],
@@ -623,8 +627,10 @@ impl NewtonSolver {
             e: &self.e,
         };
         if !self.use_pivoting {
-            if self.lu.factor_with(|b, jv| stamp.row(b, jv)).is_ok() {
-                self.lu.solve(&mut self.f);
+            let stamp_row = |b, jv: &mut [f64]| stamp.row(b, jv);
+            if self.lu.factor_with(stamp_row, &self.f, &mut self.y).is_ok() {
+                self.lu.solve_upper(&mut self.y);
+                std::mem::swap(&mut self.f, &mut self.y);
                 return Ok(());
             }
             self.use_pivoting = true;

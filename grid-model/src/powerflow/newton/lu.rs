@@ -121,10 +121,12 @@ impl StaticLu {
     #[cfg(test)]
     pub(super) fn factor(&mut self, a: &[f64]) -> Result<(), usize> {
         let ptr = self.ptr.clone();
-        self.factor_with(|b, val| {
+        let n = 2 * self.diag.len();
+        let copy = |b: usize, val: &mut [f64]| {
             let rows = 4 * ptr[b]..4 * ptr[b + 1];
             val[rows.clone()].copy_from_slice(&a[rows]);
-        })
+        };
+        self.factor_with(copy, &vec![0.0; n], &mut vec![0.0; n])
     }
 
     /// The values on this pattern: the matrix's after [`StaticLu::assemble`], L's and U's
@@ -134,19 +136,26 @@ impl StaticLu {
         &mut self.val
     }
 
-    /// Factors the matrix whose block rows `row` writes, in place: each block row's values
-    /// are zeroed, written by `row(b, values)` (into that row, or the spare value) and
-    /// eliminated while they are in cache. Errors with the (scalar) row of a rejected
-    /// pivot or multiplier (the values are then spoilt).
+    /// Factors the matrix whose block rows `row` writes, in place, and solves L·y = `rhs`
+    /// into `y`: each block row's values are zeroed, written by `row(b, values)` (into
+    /// that row, or the spare value), eliminated and used for its forward substitution
+    /// while they are in cache. [`StaticLu::solve_upper`] on `y` then completes the solve.
+    /// Errors with the (scalar) row of a rejected pivot or multiplier (the values are then
+    /// spoilt; `rhs` is untouched).
     #[inline(never)]
     pub(super) fn factor_with(
         &mut self,
         mut row: impl FnMut(usize, &mut [f64]),
+        rhs: &[f64],
+        y: &mut [f64],
     ) -> Result<(), usize> {
-        for b in 0..self.diag.len() {
+        let nb = self.diag.len();
+        assert!(rhs.len() == 2 * nb && y.len() == 2 * nb);
+        for b in 0..nb {
             self.val[4 * self.ptr[b]..4 * self.ptr[b + 1]].fill(0.0);
             row(b, &mut self.val);
             self.factor_block_row(b).map_err(|h| 2 * b + h)?;
+            self.forward_row(b, [rhs[2 * b], rhs[2 * b + 1]], y);
         }
         Ok(())
     }
@@ -198,34 +207,40 @@ impl StaticLu {
         Ok(())
     }
 
-    /// Solves L·U·x = b in place (after a successful [`StaticLu::factor_in_place`]).
-    #[inline(never)]
+    /// Solves L·U·x = b in place (after a successful factorisation).
+    #[cfg(test)]
     pub(super) fn solve(&self, x: &mut [f64]) {
+        assert_eq!(x.len(), 2 * self.diag.len());
+        for b in 0..self.diag.len() {
+            let rhs = [x[2 * b], x[2 * b + 1]];
+            self.forward_row(b, rhs, x);
+        }
+        self.solve_upper(x);
+    }
+
+    /// Forward substitution with block row `b` of L: y_b = rhs − Σ L_bk·y_k over the
+    /// earlier blocks k of its row, into y[2b], y[2b + 1].
+    fn forward_row(&self, b: usize, rhs: [f64; 2], y: &mut [f64]) {
+        let s = self.ptr[b];
+        let (r0, r1) = self.rows(b);
+        let n_low = self.diag[b] - s;
+        let [mut s0, mut s1] = rhs;
+        let low = r0[..2 * n_low].chunks_exact(2).zip(r1.chunks_exact(2));
+        for (&j, (v0, v1)) in self.col[s..s + n_low].iter().zip(low) {
+            let (ya, yb) = pair(y, j);
+            s0 = s0 - v0[0] * ya - v0[1] * yb;
+            s1 = s1 - v1[0] * ya - v1[1] * yb;
+        }
+        y[2 * b] = s0;
+        y[2 * b + 1] = s1 - r1[2 * n_low] * s0;
+    }
+
+    /// Solves U·x = y in place (y from the forward substitution of
+    /// [`StaticLu::factor_with`]).
+    #[inline(never)]
+    pub(super) fn solve_upper(&self, x: &mut [f64]) {
         let nb = self.diag.len();
         assert_eq!(x.len(), 2 * nb);
-        // The pair of unknowns of block column j; every block column is below nb.
-        let pair = |x: &[f64], j: u32| {
-            debug_assert!((j as usize) < nb);
-            // SAFETY: 2j + 1 < 2nb = x.len().
-            unsafe {
-                let p = 2 * j as usize;
-                (*x.get_unchecked(p), *x.get_unchecked(p + 1))
-            }
-        };
-        for b in 0..nb {
-            let s = self.ptr[b];
-            let (r0, r1) = self.rows(b);
-            let n_low = self.diag[b] - s;
-            let (mut s0, mut s1) = (x[2 * b], x[2 * b + 1]);
-            let low = r0[..2 * n_low].chunks_exact(2).zip(r1.chunks_exact(2));
-            for (&j, (v0, v1)) in self.col[s..s + n_low].iter().zip(low) {
-                let (xa, xb) = pair(x, j);
-                s0 = s0 - v0[0] * xa - v0[1] * xb;
-                s1 = s1 - v1[0] * xa - v1[1] * xb;
-            }
-            x[2 * b] = s0;
-            x[2 * b + 1] = s1 - r1[2 * n_low] * s0;
-        }
         for b in (0..nb).rev() {
             let (s, e) = (self.ptr[b], self.ptr[b + 1]);
             let (r0, r1) = self.rows(b);
@@ -249,6 +264,15 @@ impl StaticLu {
         let (s, e) = (self.ptr[b], self.ptr[b + 1]);
         self.val[4 * s..4 * e].split_at(2 * (e - s))
     }
+}
+
+/// The pair of unknowns of block column `j` (below the order, half of `x.len()`).
+#[inline(always)]
+fn pair(x: &[f64], j: u32) -> (f64, f64) {
+    let p = 2 * j as usize;
+    debug_assert!(p + 1 < x.len());
+    // SAFETY: every block column of the pattern is below its order, so 2j + 1 < x.len().
+    unsafe { (*x.get_unchecked(p), *x.get_unchecked(p + 1)) }
 }
 
 /// The largest |entry| of a row. Not `f64::max`: its NaN handling costs; a NaN never
