@@ -5,8 +5,9 @@
 //! The sparse Jacobian has a fixed pattern per set of bus roles, with the variables
 //! numbered in AMD order of the bus graph, one 2×2 block per bus. Its fill pattern is
 //! computed once; each iteration stamps each block row into the factors just before it
-//! is eliminated, without pivoting and without allocation (see `lu`). A rejected pivot switches that solve to faer's partially
-//! pivoted sparse LU; the Newton iterate converges to the same tolerance either way.
+//! is eliminated, without pivoting and without allocation (see `lu`). A rejected pivot
+//! switches that solve to faer's partially pivoted sparse LU; the Newton iterate
+//! converges to the same tolerance either way.
 
 mod lu;
 mod outage;
@@ -794,8 +795,8 @@ struct JacobianRows {
     ent: Vec<Entry>,
     /// The bus of each block row.
     bus: Vec<u32>,
-    /// For each block row: its bus's diagonal entry (in `ent`), and the position of its
-    /// padded diagonal (a PV bus's |V|) or the spare.
+    /// For each block row: its bus's diagonal entry (in `ent`; the Ybus stores every
+    /// diagonal), and the position of its padded diagonal (a PV bus's |V|) or the spare.
     diag: Vec<u32>,
     unit: Vec<u32>,
     /// Gathered for each power flow ([`JacobianRows::gather`]): the Ybus value of each
