@@ -344,7 +344,7 @@ fn overloaded_case_reports_divergence_with_a_bus() {
             ..
         }) => {
             assert!(case.bus_idx(worst_bus).is_some());
-            assert!(!(max_mismatch <= 1e-8));
+            assert!(max_mismatch.is_nan() || max_mismatch > 1e-8);
         }
         Err(GridError::Singular { .. }) => {}
         other => panic!("expected divergence, got {other:?}"),
@@ -417,14 +417,9 @@ fn dc_power_flow_balances_and_tracks_ac() {
             net[gen.bus] -= gen.pg;
         }
     }
-    for b in 0..n {
-        net[b] -= dc.p_slack[b];
-        assert!(
-            net[b].abs() < 1e-9,
-            "bus {} imbalance {}",
-            case.buses[b].number,
-            net[b]
-        );
+    for ((net, slack), bus) in net.iter_mut().zip(&dc.p_slack).zip(&case.buses) {
+        *net -= slack;
+        assert!(net.abs() < 1e-9, "bus {} imbalance {net}", bus.number);
     }
     // Lossless: the slack picks up exactly load − scheduled generation.
     let ac = solve_ac(&case, &PfOptions::default()).unwrap();
