@@ -155,16 +155,6 @@ impl<'a> Net<'a> {
         }
     }
 
-    /// [`Net::mul_into`] as one loop over the values, whose columns are `col`: the same
-    /// sums in the same order, without a loop per column.
-    fn mul_by_entries(&self, col: &[u32], v: &[c64], out: &mut [c64]) {
-        out.iter_mut().for_each(|o| *o = c64::new(0.0, 0.0));
-        let ri = self.ybus.matrix().symbolic().row_idx();
-        for ((&i, &j), y) in ri.iter().zip(col).zip(self.val) {
-            out[i] += y * v[j as usize];
-        }
-    }
-
     fn mul(&self, v: &[c64]) -> Vec<c64> {
         let mut out = vec![c64::new(0.0, 0.0); v.len()];
         self.mul_into(v, &mut out);
@@ -365,8 +355,6 @@ struct NewtonSolver {
     vv: Vec<usize>,
     /// Where the Jacobian's values go, by LU block row.
     rows: JacobianRows,
-    /// The column of each Ybus value.
-    col: Vec<u32>,
     lu: StaticLu,
     /// faer's partially pivoted LU, built when the static pivots are rejected.
     pivoting: Option<PivotingLu>,
@@ -544,7 +532,6 @@ impl Clone for NewtonSolver {
             th: self.th.clone(),
             vv: self.vv.clone(),
             rows: self.rows.clone(),
-            col: self.col.clone(),
             lu: self.lu.clone(),
             pivoting: None,
             use_pivoting: self.use_pivoting,
@@ -594,16 +581,10 @@ impl NewtonSolver {
                 GridError::InvalidCase(format!("{nvar} power-flow unknowns: too many"))
             })?;
         let rows = JacobianRows::new(&lu, ycp, yri, &th, &vv);
-        let mut col = vec![0u32; yri.len()];
-        for j in 0..n {
-            // In range: fewer buses than LU entries, which fit u32.
-            col[ycp[j]..ycp[j + 1]].fill(j as u32);
-        }
         Ok(NewtonSolver {
             th,
             vv,
             rows,
-            col,
             lu,
             pivoting: None,
             use_pivoting: opts.pivoting,
@@ -649,10 +630,10 @@ impl NewtonSolver {
         lu.solve(&mut self.f)
     }
 
-    /// Fills `self.f` with the mismatch at (vm, va); returns (max |F|, bus of the max).
+    /// Fills `self.f` with the mismatch at (vm, va), with the Ybus values
+    /// [`JacobianRows::gather`] took; returns (max |F|, bus of the max).
     fn mismatch(
         &mut self,
-        net: Net,
         data: &BusData,
         q_fixed: &[Option<f64>],
         vm: &[f64],
@@ -663,7 +644,7 @@ impl NewtonSolver {
             self.e[b] = c64::new(cos, sin);
             *v = c64::new(vm[b] * cos, vm[b] * sin);
         }
-        net.mul_by_entries(&self.col, &self.v, &mut self.i);
+        self.rows.currents(&self.v, &mut self.i);
         let (mut worst, mut at) = (0.0f64, 0);
         for b in 0..self.v.len() {
             if self.th[b] == NONE {
@@ -709,7 +690,7 @@ impl NewtonSolver {
         self.rows.gather(net.val, &data.sd);
         let mut it = 0;
         loop {
-            let (worst, at) = self.mismatch(net, data, q_fixed, vm, va);
+            let (worst, at) = self.mismatch(data, q_fixed, vm, va);
             if worst <= opts.tolerance {
                 return Ok(worst);
             }
@@ -760,9 +741,12 @@ impl Stamp<'_> {
         let i = rows.bus[b] as usize;
         let vi = self.v[i];
         let k = rows.ptr[b]..rows.ptr[b + 1];
-        for (en, &y) in rows.ent[k.clone()].iter().zip(&rows.y[k]) {
-            let j = en.j as usize;
-            let [pt, qt, pv, qv] = en.slot;
+        let ent = rows.col[k.clone()]
+            .iter()
+            .zip(&rows.slot[k.clone()])
+            .zip(&rows.y[k]);
+        for ((&j, &[pt, qt, pv, qv]), &y) in ent {
+            let j = j as usize;
             // ∂S_i/∂|V_j| = V_i·conj(Y_ij·e_j), and ∂S_i/∂θ_j = −j·V_i·conj(Y_ij·V_j), which is
             // −j·|V_j| times the first (V_j = |V_j|·e_j).
             let ds_dvm = vi * (y * self.e[j]).conj();
@@ -773,7 +757,7 @@ impl Stamp<'_> {
             jv[qv as usize] = ds_dvm.im;
         }
         // Diagonal terms: current injection and voltage-dependent load.
-        let [pt, qt, pv, qv] = rows.ent[rows.diag[b] as usize].slot;
+        let [pt, qt, pv, qv] = rows.slot[rows.diag[b] as usize];
         let ii = self.i[i];
         let d_th = c64::new(0.0, 1.0) * vi * ii.conj();
         let ([p1, p2, q1, q2], vm) = (rows.load[b], self.vm[i]);
@@ -786,17 +770,22 @@ impl Stamp<'_> {
     }
 }
 
-/// The Jacobian's entries by LU block row: the Ybus entries of the row of its bus, and
-/// where their values go.
+/// The Jacobian's entries by LU block row: the Ybus entries (i, j) of the row of its
+/// bus i, columns ascending, and where their values go.
 #[derive(Debug, Clone)]
 struct JacobianRows {
-    /// The entries of block row b are `ent[ptr[b]..ptr[b + 1]]`.
+    /// The entries of block row b are `ptr[b]..ptr[b + 1]`.
     ptr: Vec<usize>,
-    ent: Vec<Entry>,
+    /// Per entry: the position of Y_ij among the Ybus values, the column j, and the
+    /// positions (Pθ, Qθ, PV, QV) of ∂S_i/∂θ_j and ∂S_i/∂|V_j| among the LU's values (the
+    /// LU's spare value past the pattern's for none).
+    at: Vec<u32>,
+    col: Vec<u32>,
+    slot: Vec<[u32; 4]>,
     /// The bus of each block row.
     bus: Vec<u32>,
-    /// For each block row: its bus's diagonal entry (in `ent`; the Ybus stores every
-    /// diagonal), and the position of its padded diagonal (a PV bus's |V|) or the spare.
+    /// For each block row: its bus's diagonal entry (the Ybus stores every diagonal),
+    /// and the position of its padded diagonal (a PV bus's |V|) or the spare.
     diag: Vec<u32>,
     unit: Vec<u32>,
     /// Gathered for each power flow ([`JacobianRows::gather`]): the Ybus value of each
@@ -804,17 +793,6 @@ struct JacobianRows {
     /// ∂Sd/∂|V| = (p1 + p2·|V|) + j(q1 + q2·|V|), as [p1, p2, q1, q2].
     y: Vec<c64>,
     load: Vec<[f64; 4]>,
-}
-
-/// A Ybus entry (i, j) and its Jacobian values.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Entry {
-    /// The position of Y_ij among the Ybus values.
-    y: u32,
-    j: u32,
-    /// Positions (Pθ, Qθ, PV, QV) of ∂S_i/∂θ_j and ∂S_i/∂|V_j| among the LU's values (the
-    /// LU's spare value past the pattern's for none).
-    slot: [u32; 4],
 }
 
 impl JacobianRows {
@@ -841,21 +819,12 @@ impl JacobianRows {
             ptr[r + 1] += ptr[r];
         }
         let mut next = ptr.clone();
-        let none = Entry {
-            y: 0,
-            j: 0,
-            slot: [spare; 4],
-        };
-        let mut ent = vec![none; ptr[nb]];
+        let (mut yat, mut col) = (vec![0u32; ptr[nb]], vec![0u32; ptr[nb]]);
         for j in 0..n {
             for (p, &i) in yri.iter().enumerate().take(ycp[j + 1]).skip(ycp[j]) {
                 if th[i] != NONE {
                     let r = th[i] / 2;
-                    ent[next[r]] = Entry {
-                        y: p as u32,
-                        j: j as u32,
-                        ..none
-                    };
+                    (yat[next[r]], col[next[r]]) = (p as u32, j as u32);
                     next[r] += 1;
                 }
             }
@@ -863,6 +832,7 @@ impl JacobianRows {
         // at[J]: the offset of block column J in the rows of the block row. Left stale for
         // the next row: every block read is in its rows.
         let mut at = vec![0u32; nb];
+        let mut slot = vec![[spare; 4]; ptr[nb]];
         let mut diag = vec![0u32; nb];
         let mut unit = vec![spare; nb];
         for r in 0..nb {
@@ -874,20 +844,20 @@ impl JacobianRows {
             let p_row = Some(4 * s as u32);
             let q_row = (vv[i] != NONE).then_some(4 * s as u32 + 2 * (e - s) as u32);
             // Unknown c is column c % 2 of block column c / 2.
-            let slot = |row: Option<u32>, c: usize| match row {
+            let at_col = |row: Option<u32>, c: usize| match row {
                 Some(row) if c != NONE => row + at[c / 2] + (c % 2) as u32,
                 _ => spare,
             };
-            for (k, en) in ent.iter_mut().enumerate().take(ptr[r + 1]).skip(ptr[r]) {
-                let j = en.j as usize;
+            for k in ptr[r]..ptr[r + 1] {
+                let j = col[k] as usize;
                 if j == i {
                     diag[r] = k as u32;
                 }
-                en.slot = [
-                    slot(p_row, th[j]),
-                    slot(q_row, th[j]),
-                    slot(p_row, vv[j]),
-                    slot(q_row, vv[j]),
+                slot[k] = [
+                    at_col(p_row, th[j]),
+                    at_col(q_row, th[j]),
+                    at_col(p_row, vv[j]),
+                    at_col(q_row, vv[j]),
                 ];
             }
             if vv[i] == NONE {
@@ -895,21 +865,37 @@ impl JacobianRows {
             }
         }
         JacobianRows {
-            y: vec![c64::new(0.0, 0.0); ent.len()],
+            y: vec![c64::new(0.0, 0.0); yat.len()],
             load: vec![[0.0; 4]; nb],
             ptr,
-            ent,
+            at: yat,
+            col,
+            slot,
             bus,
             diag,
             unit,
         }
     }
 
+    /// The bus currents I = Y·V at the buses with unknowns, by rows: the sums of
+    /// [`Net::mul_into`], in the same order (the rows' columns ascend); the other buses'
+    /// are left as they are.
+    fn currents(&self, v: &[c64], i: &mut [c64]) {
+        for (r, &bus) in self.bus.iter().enumerate() {
+            let k = self.ptr[r]..self.ptr[r + 1];
+            let mut sum = c64::new(0.0, 0.0);
+            for (&j, y) in self.col[k.clone()].iter().zip(&self.y[k]) {
+                sum += y * v[j as usize];
+            }
+            i[bus as usize] = sum;
+        }
+    }
+
     /// Gathers the Ybus values (`yval`) and demand coefficients (`sd`, by bus) in the
     /// order of the block rows, where [`Stamp::row`] reads them.
     fn gather(&mut self, yval: &[c64], sd: &[[f64; 6]]) {
-        for (y, en) in self.y.iter_mut().zip(&self.ent) {
-            *y = yval[en.y as usize];
+        for (y, &p) in self.y.iter_mut().zip(&self.at) {
+            *y = yval[p as usize];
         }
         for (load, &i) in self.load.iter_mut().zip(&self.bus) {
             let d = &sd[i as usize];
@@ -1197,14 +1183,14 @@ mod tests {
         for r in 0..rows.bus.len() {
             let i = rows.bus[r] as usize;
             assert_eq!(th[i], 2 * r);
-            for en in &rows.ent[rows.ptr[r]..rows.ptr[r + 1]] {
-                let p = en.y as usize;
-                assert!(!seen[p] && yri[p] == i && solver.col[p] == en.j);
+            for k in rows.ptr[r]..rows.ptr[r + 1] {
+                let (p, j) = (rows.at[k] as usize, rows.col[k] as usize);
+                assert!(!seen[p] && yri[p] == i && (ycp[j]..ycp[j + 1]).contains(&p));
                 seen[p] = true;
                 let want = searched[p].map(|s| if s == SLOT_NONE { spare } else { s });
-                assert_eq!(en.slot, want);
+                assert_eq!(rows.slot[k], want);
             }
-            assert_eq!(rows.ent[rows.diag[r] as usize].j as usize, i);
+            assert_eq!(rows.col[rows.diag[r] as usize] as usize, i);
             let pv = data.role[i] == BusRole::Pv;
             let unit = solver.lu.diag_slot(2 * r + 1) as u32;
             assert_eq!(rows.unit[r], if pv { unit } else { spare });
