@@ -779,7 +779,7 @@ struct JacobianRows {
     /// Per entry: the position of Y_ij among the Ybus values, the column j, and the
     /// positions (Pθ, Qθ, PV, QV) of ∂S_i/∂θ_j and ∂S_i/∂|V_j| among the LU's values (the
     /// LU's spare value past the pattern's for none).
-    at: Vec<u32>,
+    ypos: Vec<u32>,
     col: Vec<u32>,
     slot: Vec<[u32; 4]>,
     /// The bus of each block row.
@@ -819,12 +819,12 @@ impl JacobianRows {
             ptr[r + 1] += ptr[r];
         }
         let mut next = ptr.clone();
-        let (mut yat, mut col) = (vec![0u32; ptr[nb]], vec![0u32; ptr[nb]]);
+        let (mut ypos, mut col) = (vec![0u32; ptr[nb]], vec![0u32; ptr[nb]]);
         for j in 0..n {
             for (p, &i) in yri.iter().enumerate().take(ycp[j + 1]).skip(ycp[j]) {
                 if th[i] != NONE {
                     let r = th[i] / 2;
-                    (yat[next[r]], col[next[r]]) = (p as u32, j as u32);
+                    (ypos[next[r]], col[next[r]]) = (p as u32, j as u32);
                     next[r] += 1;
                 }
             }
@@ -865,10 +865,10 @@ impl JacobianRows {
             }
         }
         JacobianRows {
-            y: vec![c64::new(0.0, 0.0); yat.len()],
+            y: vec![c64::new(0.0, 0.0); ypos.len()],
             load: vec![[0.0; 4]; nb],
             ptr,
-            at: yat,
+            ypos,
             col,
             slot,
             bus,
@@ -894,7 +894,7 @@ impl JacobianRows {
     /// Gathers the Ybus values (`yval`) and demand coefficients (`sd`, by bus) in the
     /// order of the block rows, where [`Stamp::row`] reads them.
     fn gather(&mut self, yval: &[c64], sd: &[[f64; 6]]) {
-        for (y, &p) in self.y.iter_mut().zip(&self.at) {
+        for (y, &p) in self.y.iter_mut().zip(&self.ypos) {
             *y = yval[p as usize];
         }
         for (load, &i) in self.load.iter_mut().zip(&self.bus) {
@@ -1184,7 +1184,7 @@ mod tests {
             let i = rows.bus[r] as usize;
             assert_eq!(th[i], 2 * r);
             for k in rows.ptr[r]..rows.ptr[r + 1] {
-                let (p, j) = (rows.at[k] as usize, rows.col[k] as usize);
+                let (p, j) = (rows.ypos[k] as usize, rows.col[k] as usize);
                 assert!(!seen[p] && yri[p] == i && (ycp[j]..ycp[j + 1]).contains(&p));
                 seen[p] = true;
                 let want = searched[p].map(|s| if s == SLOT_NONE { spare } else { s });
